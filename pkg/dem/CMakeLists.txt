@@ -6,5 +6,6 @@ target_sources(polyell_core PRIVATE
   container.cpp
   scene.cpp
   scene_forces.cpp
+  scene_state.cpp
   placement.cpp
 )

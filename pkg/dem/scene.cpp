@@ -24,6 +24,8 @@ const char* to_string(StopReason reason) {
       return "step_cap";
     case StopReason::BlowUp:
       return "blow_up";
+    case StopReason::Unstable:
+      return "unstable";
   }
   return "unknown";
 }
@@ -68,6 +70,8 @@ DemScene::DemScene(std::vector<PolyEllipsoid> shapes, const std::vector<Vec3>& c
   if (options_.threads < 0) reject("threads must be >= 0, got " + std::to_string(options_.threads));
   if (!std::isfinite(options_.runaway_speed))
     reject("runaway_speed must be finite, got " + std::to_string(options_.runaway_speed));
+  if (!std::isfinite(options_.energy_tolerance))
+    reject("energy_tolerance must be finite, got " + std::to_string(options_.energy_tolerance));
   threads_ = options_.threads > 0 ? options_.threads : default_thread_count();
   contact_options_.tolerance = 1e-9;  // normal to ~1e-9 rad: depth error ~1e-18 L
 
@@ -168,6 +172,142 @@ DemScene::DemScene(std::vector<PolyEllipsoid> shapes, const std::vector<Vec3>& c
     vel_[i] = vel_[i] - force_[i] * (inv_mass_[i] * 0.5 * dt_);
     ang_mom_[i] = ang_mom_[i] - torque_[i] * (0.5 * dt_);
   }
+  // The first neighbour list is checked like every later one (a deep overlap in the start
+  // makes a contact stiffer than the Hertz estimate above).
+  std::string culprit;
+  stability_dt_ = contact_stability_dt(&culprit);
+  if (dt_ > stability_dt_ && options_.on_unstable_dt != SceneOptions::UnstableDt::Ignore) {
+    if (options_.on_unstable_dt == SceneOptions::UnstableDt::Stop)
+      reject("dt " + std::to_string(dt_) + " s exceeds the stability limit " +
+             std::to_string(stability_dt_) + " s of the start's contacts (" + culprit +
+             "); overlapping start?");
+    change_dt(options_.dt_safety * stability_dt_);
+    ++stats_.dt_reductions;
+  }
+  reset_energy_reference();
+}
+
+void DemScene::reset_energy_reference() {
+  const EnergyBudget e = energy();
+  energy_reference_ = e.total();
+  const double g = norm(options_.gravity);
+  double scale = e.kinetic + e.elastic;
+  if (g > 0.0) {
+    const Vec3 up = options_.gravity * (-1.0 / g);
+    double h_min = std::numeric_limits<double>::infinity();
+    for (const Vec3& x : pos_) h_min = std::min(h_min, dot(up, x));
+    for (std::size_t i = 0; i < size(); ++i) scale += mass_[i] * g * (dot(up, pos_[i]) - h_min);
+  }
+  energy_scale_ = scale;
+}
+
+void DemScene::change_dt(double dt) {
+  // Keep the on-step velocities: v(t - dt/2) is re-centred for the new step.
+  for (std::size_t i = 0; i < size(); ++i) {
+    vel_[i] += force_[i] * (inv_mass_[i] * 0.5 * (dt_ - dt));
+    if (!blocked_[i]) ang_mom_[i] += torque_[i] * (0.5 * (dt_ - dt));
+  }
+  dt_ = dt;
+}
+
+double DemScene::contact_stability_dt(std::string* culprit) const {
+  // Mobility of body b at arm d (centroid -> contact point) along u: 1/m + (d x u)^T I^-1 (d x u);
+  // its largest value over u is 1/m + the larger root of the rank-2 part (closed form).
+  const auto along = [&](std::size_t b, const Vec3& d, const Vec3& u) {
+    if (sweep_radius_[b] == 0.0 || blocked_[b]) return inv_mass_[b];  // sphere: no lever arm
+    const Vec3 c = q_principal_[b].inverse_rotate(cross(d, u));
+    const Vec3& a = inv_inertia_[b];
+    return inv_mass_[b] + a.x * c.x * c.x + a.y * c.y * c.y + a.z * c.z * c.z;
+  };
+  const auto largest = [&](std::size_t b, const Vec3& d) {
+    const Vec3& a = inv_inertia_[b];
+    if (blocked_[b]) return inv_mass_[b];
+    const Vec3 e = q_principal_[b].inverse_rotate(d);
+    // C = |e|^2 A - (A^1/2 e)(A^1/2 e)^T has the same non-zero eigenvalues as [e]x^T A [e]x.
+    const double e2 = norm2(e);
+    const double t = e2 * (a.x + a.y + a.z) - (a.x * e.x * e.x + a.y * e.y * e.y + a.z * e.z * e.z);
+    const double s2 = e2 * (a.x * a.y * e.z * e.z + a.x * a.z * e.y * e.y + a.y * a.z * e.x * e.x);
+    return inv_mass_[b] + 0.5 * (t + std::sqrt(std::max(0.0, t * t - 4.0 * s2)));
+  };
+  const double ratio = 4.0 * material_.effective_shear() / material_.effective_young();  // k_t/k_n
+  double worst = 0.0;
+  long worst_i = -1, worst_j = 0;
+  double worst_depth = 0.0, worst_kn = 0.0;
+  const auto consider = [&](double lambda, long i, long j, double depth, double kn) {
+    if (!(lambda > worst)) return;
+    worst = lambda;
+    worst_i = i, worst_j = j, worst_depth = depth, worst_kn = kn;
+  };
+  for (std::size_t p = 0; p < pairs_.size(); ++p) {
+    const ContactOutput& o = pair_out_[p];
+    if (!o.active) continue;
+    const std::size_t i = pairs_[p].i, j = pairs_[p].j;
+    const double kt = pair_state_[p].history.stiffness, kn = kt / ratio;
+    const Vec3 di = o.point - pos_[i], dj = o.point - pos_[j];
+    const double normal = kn * (along(i, di, o.normal) + along(j, dj, o.normal));
+    const double tangential = kt * (largest(i, di) + largest(j, dj));
+    consider(std::max(normal, tangential), long(i), long(j), o.depth, kn);
+  }
+  const std::size_t nw = container_.walls.size();
+  for (std::size_t i = 0; i < size(); ++i)
+    for (std::size_t k = 0; k < nw; ++k) {
+      const ContactOutput& o = wall_out_[i * nw + k];
+      if (!o.active) continue;
+      const double kt = wall_state_[i * nw + k].history.stiffness, kn = kt / ratio;
+      const Vec3 d = o.point - pos_[i];
+      consider(std::max(kn * along(i, d, o.normal), kt * largest(i, d)), long(i), -1 - long(k),
+               o.depth, kn);
+    }
+  if (!(worst > 0.0)) return std::numeric_limits<double>::infinity();
+  if (culprit != nullptr) {
+    std::ostringstream o;
+    o << "the contact of particle " << worst_i;
+    if (worst_j >= 0) o << " and particle " << worst_j;
+    else o << " and wall " << (-1 - worst_j);
+    o << " (overlap " << worst_depth << " m, normal stiffness " << worst_kn << " N/m)";
+    *culprit = o.str();
+  }
+  const double zeta = law_.damping().zeta;
+  return 2.0 * (std::sqrt(1.0 + zeta * zeta) - zeta) / std::sqrt(worst);
+}
+
+bool DemScene::check_guards() {
+  std::string culprit;
+  stability_dt_ = contact_stability_dt(&culprit);
+  if (dt_ > stability_dt_ && options_.on_unstable_dt != SceneOptions::UnstableDt::Ignore) {
+    if (options_.on_unstable_dt == SceneOptions::UnstableDt::Stop) {
+      std::ostringstream msg;
+      msg << "unstable: dt = " << dt_ << " s exceeds the stability limit " << stability_dt_
+          << " s of " << culprit << " at step " << iteration_ << " (t = " << time_ << " s)";
+      stop_reason_ = StopReason::Unstable;
+      stop_message_ = msg.str();
+      return true;
+    }
+    change_dt(options_.dt_safety * stability_dt_);
+    ++stats_.dt_reductions;
+  }
+  if (options_.energy_tolerance > 0.0 && energy_scale_ > 0.0) {
+    const EnergyBudget e = energy();
+    const double gain = e.total() - energy_reference_;
+    if (gain > options_.energy_tolerance * energy_scale_) {
+      std::size_t hot = 0;
+      double hot_e = -1.0;
+      for (std::size_t i = 0; i < size(); ++i) {
+        const double ek = 0.5 * mass_[i] * norm2(velocity(i));
+        if (ek > hot_e) hot_e = ek, hot = i;
+      }
+      std::ostringstream msg;
+      msg << "blow_up: runaway energy: the total energy rose by " << gain << " J ("
+          << gain / energy_scale_ << " x the " << energy_scale_ << " J available at the start) by step "
+          << iteration_ << " (t = " << time_ << " s); most energetic particle " << hot
+          << ": position " << vec_text(pos_[hot]) << ", velocity " << vec_text(velocity(hot))
+          << ", angular velocity " << vec_text(angular_velocity(hot));
+      stop_reason_ = StopReason::BlowUp;
+      stop_message_ = msg.str();
+      return true;
+    }
+  }
+  return false;
 }
 
 void DemScene::validate_state() const {
@@ -207,12 +347,8 @@ void DemScene::set_dt(double dt) {
     msg << "dt must be in (0, " << dt_crit_ << "] s (the Rayleigh / Hertz limit), got " << dt;
     reject(msg.str());
   }
-  // Keep the on-step velocities: v(t - dt/2) is re-centred for the new step.
-  for (std::size_t i = 0; i < size(); ++i) {
-    vel_[i] += force_[i] * (inv_mass_[i] * 0.5 * (dt_ - dt));
-    if (!blocked_[i]) ang_mom_[i] += torque_[i] * (0.5 * (dt_ - dt));
-  }
-  dt_ = dt;
+  change_dt(dt);
+  if (stop_reason_ == StopReason::Unstable) stop_reason_ = StopReason::None;  // the user's fix
 }
 
 Vec3 DemScene::velocity(std::size_t i) const {
@@ -289,6 +425,15 @@ void DemScene::rebuild() {
   pairs_.swap(fresh);
   pair_state_.swap(state);
   pair_out_.resize(pairs_.size());  // every field read is rewritten by the next contact pass
+  build_body_index();
+  std::fill(sweep_.begin(), sweep_.end(), 0.0);
+  need_rebuild_ = false;
+  ++stats_.rebuilds;
+  stats_.candidate_pairs = pairs_.size();
+}
+
+void DemScene::build_body_index() {
+  const std::size_t n = size();
   // CSR of each body's pairs in pair order: entry = 2 * pair + (body is B).
   body_start_.assign(n + 1, 0);
   for (const CandidatePair& c : pairs_) {
@@ -302,23 +447,21 @@ void DemScene::rebuild() {
     body_entries_[fill[pairs_[p].i]++] = std::uint32_t(2 * p);
     body_entries_[fill[pairs_[p].j]++] = std::uint32_t(2 * p + 1);
   }
-  std::fill(sweep_.begin(), sweep_.end(), 0.0);
-  need_rebuild_ = false;
-  ++stats_.rebuilds;
-  stats_.candidate_pairs = pairs_.size();
 }
 
 long DemScene::step(long n) {
   if (n < 0) reject("step count must be >= 0, got " + std::to_string(n));
-  if (stop_reason_ == StopReason::BlowUp)
-    throw std::runtime_error("the scene has blown up and cannot continue: " + stop_message_);
+  if (stop_reason_ == StopReason::BlowUp || stop_reason_ == StopReason::Unstable)
+    throw std::runtime_error("the scene has stopped and cannot continue: " + stop_message_);
   for (long s = 0; s < n; ++s) {
     integrate();
-    if (need_rebuild_) rebuild();
+    const bool rebuilt = need_rebuild_;
+    if (rebuilt) rebuild();
     compute_forces(dt_);
     time_ += dt_;
     ++iteration_;
     if (check_blow_up()) return s + 1;
+    if (rebuilt && check_guards()) return s + 1;
   }
   return n;
 }
@@ -370,7 +513,8 @@ StopReason DemScene::run_to_rest(const RestCriterion& c) {
   while (done < c.max_steps) {
     const long k = std::min<long>(c.check_every, c.max_steps - done);
     done += step(k);
-    if (stop_reason_ == StopReason::BlowUp) return stop_reason_;
+    if (stop_reason_ == StopReason::BlowUp || stop_reason_ == StopReason::Unstable)
+      return stop_reason_;
     if (active_contacts_ > 0 && moving_below_limit(speed) &&
         unbalanced_force() < c.unbalanced_force) {
       stop_reason_ = StopReason::Rest;
@@ -453,7 +597,15 @@ void DemScene::after_edit(const std::vector<unsigned char>& moved) {
     vel_[i] = v[i] - force_[i] * (inv_mass_[i] * 0.5 * dt_);
     ang_mom_[i] = blocked_[i] ? Vec3{} : w[i] - torque_[i] * (0.5 * dt_);
   }
-  if (stop_reason_ == StopReason::BlowUp) stop_reason_ = StopReason::None;
+  if (stop_reason_ == StopReason::BlowUp || stop_reason_ == StopReason::Unstable)
+    stop_reason_ = StopReason::None;
+  // An edit is a new start: its contacts are checked and its energy is the new reference.
+  stability_dt_ = contact_stability_dt(nullptr);
+  if (dt_ > stability_dt_ && options_.on_unstable_dt != SceneOptions::UnstableDt::Ignore) {
+    change_dt(options_.dt_safety * stability_dt_);
+    ++stats_.dt_reductions;
+  }
+  reset_energy_reference();
 }
 
 void DemScene::set_centroids(const std::vector<Vec3>& centroids) {

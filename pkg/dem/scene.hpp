@@ -32,15 +32,29 @@
 
 namespace polyell {
 
+class SnapshotWriter;
+class SnapshotReader;
+
 struct SceneOptions {
   Vec3 gravity{0.0, 0.0, -9.81};  // m/s^2
   double dt_safety = 0.3;         // dt = dt_safety * critical_dt(), in (0, 1]
   double verlet_margin = -1.0;    // m; < 0: 0.3 x the median bounding radius
   int threads = 0;                // 0: OpenMP default
   double runaway_speed = -1.0;    // m/s; < 0: automatic (see DemScene::runaway_speed)
+  // Guard rails, checked after every neighbour-list rebuild (see DemScene::stability_dt):
+  // dt above the contacts' stability limit either shrinks dt (Adapt: to dt_safety x the limit,
+  // counted in SceneStats::dt_reductions) or stops the run (Stop: StopReason::Unstable);
+  // Ignore only records the limit (for measuring what an unresolved contact does). Edits of
+  // the state (set_centroids, ...) are a new start: they adapt unless the policy is Ignore.
+  enum class UnstableDt { Adapt, Stop, Ignore } on_unstable_dt = UnstableDt::Adapt;
+  // Runaway energy: the run stops (BlowUp) when the total energy (kinetic + potential +
+  // elastic + dissipated, conserved by the physics) rises above its start value by more than
+  // energy_tolerance x the energy available at the start (kinetic + elastic + potential above
+  // the lowest particle); <= 0 disables the check.
+  double energy_tolerance = 0.5;
 };
 
-enum class StopReason { None, Rest, StepCap, BlowUp };
+enum class StopReason { None, Rest, StepCap, BlowUp, Unstable };
 const char* to_string(StopReason reason);
 
 struct RestCriterion {
@@ -79,6 +93,7 @@ struct SceneStats {
   long narrow_queries = 0;     // pair queries that reached the kernel (cumulative)
   long newton_iterations = 0;  // their Newton iterations, all starts (cumulative)
   long cold_queries = 0;       // queries without a valid warm start (cumulative)
+  long dt_reductions = 0;      // times dt was shrunk to the contacts' stability limit
 };
 
 class DemScene {
@@ -109,6 +124,21 @@ class DemScene {
   long iteration() const { return iteration_; }
   /// Speed above which the state counts as blown up.
   double runaway_speed() const { return runaway_speed_; }
+  /// Stability limit of the current contacts (s), computed at the last neighbour-list rebuild:
+  /// 2 (sqrt(1 + zeta^2) - zeta) / omega_max, omega_max^2 = max over active contacts of
+  /// k_n (w_A + w_B), k_n the Hertz tangent stiffness and w the largest eigenvalue of a body's
+  /// mobility at the contact point, 1/m + [d]x^T I^-1 [d]x (d: centroid to contact point).
+  /// +inf without contacts. See SceneOptions::on_unstable_dt.
+  double stability_dt() const { return stability_dt_; }
+
+  /// The dynamic state as a binary snapshot (scene_state.cpp): a scene built from the same
+  /// shapes, material, container and options that is given it by load_state() continues
+  /// bitwise as this one would, whatever its thread count.
+  std::string save_state() const;
+  /// Restore save_state()'s snapshot. Throws std::invalid_argument naming the mismatch (a
+  /// semi-axis, the material, container, gravity, margin) or the damage (truncated or
+  /// corrupted bytes); the scene is unchanged then.
+  void load_state(const std::string& snapshot);
 
   /// Advance up to n steps; stops early on blow-up (then stop_reason() == BlowUp). Returns the
   /// number of steps taken.
@@ -173,6 +203,15 @@ class DemScene {
   bool check_blow_up();
   void reset_history_of_moved(const std::vector<unsigned char>& moved);
   void after_edit(const std::vector<unsigned char>& moved);
+  void build_body_index();
+  void change_dt(double dt);
+  double contact_stability_dt(std::string* culprit) const;
+  bool check_guards();
+  void reset_energy_reference();
+  static void put_pair_state(SnapshotWriter& w, const PairState& s);
+  static void get_pair_state(SnapshotReader& r, PairState& s);
+  static void put_output(SnapshotWriter& w, const ContactOutput& o);
+  static void get_output(SnapshotReader& r, ContactOutput& o);
 
   // Constants.
   std::vector<PolyEllipsoid> shape_;
@@ -183,6 +222,7 @@ class DemScene {
   ContactOptions contact_options_;
   int threads_ = 1;
   double margin_ = 0.0, dt_crit_ = 0.0, dt_ = 0.0, runaway_speed_ = 0.0;
+  double stability_dt_ = 0.0;  // of the contacts at the last rebuild, s
   std::vector<double> mass_, inv_mass_, bound_, sweep_radius_;
   std::vector<Vec3> inv_inertia_, centroid_local_;
   std::vector<Quat> principal_in_shape_;  // principal -> shape
@@ -218,6 +258,7 @@ class DemScene {
   EnergyBudget dissipated_;  // only the dissipated_* fields are used
   double elastic_ = 0.0;
   double mean_contact_force_ = 0.0;
+  double energy_reference_ = 0.0, energy_scale_ = 0.0;  // runaway-energy check, J
   std::size_t active_contacts_ = 0;
   StopReason stop_reason_ = StopReason::None;
   std::string stop_message_;

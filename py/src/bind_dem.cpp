@@ -47,8 +47,19 @@ pyb::array_t<double> rows3(std::size_t n, F f) {
 }
 
 SceneOptions scene_options(const pyb::object& gravity, double dt_safety,
-                           const pyb::object& verlet_margin, int threads) {
+                           const pyb::object& verlet_margin, int threads,
+                           const std::string& on_unstable_dt, double energy_tolerance) {
   SceneOptions o;
+  if (on_unstable_dt == "adapt")
+    o.on_unstable_dt = SceneOptions::UnstableDt::Adapt;
+  else if (on_unstable_dt == "stop")
+    o.on_unstable_dt = SceneOptions::UnstableDt::Stop;
+  else if (on_unstable_dt == "ignore")
+    o.on_unstable_dt = SceneOptions::UnstableDt::Ignore;
+  else
+    throw std::invalid_argument("on_unstable_dt must be \"adapt\", \"stop\" or \"ignore\", got \"" +
+                                on_unstable_dt + "\"");
+  o.energy_tolerance = energy_tolerance;
   o.gravity = to_vec3(gravity, "gravity");
   o.dt_safety = dt_safety;
   if (!verlet_margin.is_none()) {
@@ -179,16 +190,19 @@ shape -> world. ``dt = dt_safety * critical_dt`` (Rayleigh time of the smallest 
       .def(pyb::init([](const pyb::object& semi_axes, const pyb::object& positions,
                         const pyb::object& orientations, const Material& material,
                         const pyb::object& container, const pyb::object& gravity, double dt_safety,
-                        const pyb::object& verlet_margin, int threads) {
+                        const pyb::object& verlet_margin, int threads,
+                        const std::string& on_unstable_dt, double energy_tolerance) {
              const Container box = container.is_none() ? Container{} : container.cast<Container>();
              return DemScene(to_shapes(semi_axes), to_vec3_rows(positions, "positions"),
                              to_quat_rows(orientations, "orientations"), material, box,
-                             scene_options(gravity, dt_safety, verlet_margin, threads));
+                             scene_options(gravity, dt_safety, verlet_margin, threads,
+                                           on_unstable_dt, energy_tolerance));
            }),
            pyb::arg("semi_axes"), pyb::arg("positions"), pyb::arg("orientations"),
            pyb::arg("material"), pyb::arg("container"),
            pyb::arg("gravity") = pyb::make_tuple(0.0, 0.0, -9.81), pyb::arg("dt_safety") = 0.3,
-           pyb::arg("verlet_margin") = pyb::none(), pyb::arg("threads") = 0)
+           pyb::arg("verlet_margin") = pyb::none(), pyb::arg("threads") = 0,
+           pyb::arg("on_unstable_dt") = "adapt", pyb::arg("energy_tolerance") = 0.5)
       .def(
           "step",
           [](DemScene& s, long n) {
@@ -197,12 +211,14 @@ shape -> world. ``dt = dt_safety * critical_dt`` (Rayleigh time of the smallest 
               pyb::gil_scoped_release release;
               done = s.step(n);
             }
-            if (s.stop_reason() == StopReason::BlowUp) throw std::runtime_error(s.stop_message());
+            if (s.stop_reason() == StopReason::BlowUp || s.stop_reason() == StopReason::Unstable)
+              throw std::runtime_error(s.stop_message());
             return done;
           },
           pyb::arg("n") = 1,
           "Advance n steps; returns the steps taken. Raises RuntimeError naming the particle if "
-          "the state blows up (NaN or runaway speed).")
+          "the state blows up (NaN, runaway speed or energy) or, with on_unstable_dt=\"stop\", "
+          "naming the contact whose stiffness dt cannot resolve.")
       .def(
           "run_to_rest",
           [](DemScene& s, const pyb::object& max_speed, double unbalanced_force, long max_steps,
@@ -228,7 +244,18 @@ shape -> world. ``dt = dt_safety * critical_dt`` (Rayleigh time of the smallest 
           "Step until the largest speed < max_speed (None: 1e-2 sqrt(|g| d_mean)) and the "
           "unbalanced-force ratio < unbalanced_force, or max_steps. moving_fraction: share of "
           "particles allowed at or above max_speed (rocking surface grains), default 0. "
-          "Returns \"rest\", \"step_cap\" or \"blow_up: ...\".")
+          "Returns \"rest\", \"step_cap\", \"blow_up: ...\" or \"unstable: ...\".")
+      .def(
+          "save_state", [](const DemScene& s) { return pyb::bytes(s.save_state()); },
+          "The dynamic state (positions, half-step velocities, contact springs and warm starts, "
+          "time, dt, energies, ...) as bytes: load_state() on a scene built from the same "
+          "assembly, material, container and options continues bitwise as this one would.")
+      .def(
+          "load_state",
+          [](DemScene& s, const pyb::bytes& b) { s.load_state(std::string(b)); },
+          pyb::arg("state"),
+          "Restore save_state()'s bytes; ValueError naming the mismatch (a semi-axis, the "
+          "material, container, gravity, margin) or the damage (truncated or corrupted).")
       .def_property_readonly("n", &DemScene::size)
       .def("__len__", &DemScene::size)
       .def_property(
@@ -291,6 +318,10 @@ shape -> world. ``dt = dt_safety * critical_dt`` (Rayleigh time of the smallest 
       .def_property_readonly("gravity", [](const DemScene& s) { return from_vec3(s.gravity()); })
       .def_property_readonly("runaway_speed", &DemScene::runaway_speed,
                              "speed that counts as a blow-up, m/s")
+      .def_property_readonly("stability_dt", &DemScene::stability_dt,
+                             "stability limit of the contacts at the last neighbour-list rebuild, "
+                             "s (inf without contacts); dt above it is shrunk (on_unstable_dt="
+                             "\"adapt\") or stops the run (\"stop\")")
       .def("contacts", &contacts_dict,
            "dict of arrays over the contacts: i, j (j = -1 - k for wall k), point (m, 3), normal "
            "(m, 3, unit, from i to j or into the wall), depth (m), force (m, 3, on i, N), sliding")
@@ -312,6 +343,7 @@ shape -> world. ``dt = dt_safety * critical_dt`` (Rayleigh time of the smallest 
              d["newton_iterations"] = st.newton_iterations;
              d["cold_queries"] = st.cold_queries;
              d["not_converged"] = st.not_converged;
+             d["dt_reductions"] = st.dt_reductions;
              return d;
            })
       .def("__repr__", [](const DemScene& s) {
@@ -325,15 +357,19 @@ shape -> world. ``dt = dt_safety * critical_dt`` (Rayleigh time of the smallest 
       "deposition_scene",
       [](const pyb::object& semi_axes, const Material& material, double container_width,
          std::uint64_t seed, const pyb::object& gravity, double dt_safety,
-         const pyb::object& verlet_margin, int threads, int tries) {
+         const pyb::object& verlet_margin, int threads, int tries,
+         const std::string& on_unstable_dt, double energy_tolerance) {
         ColumnOptions col;
         col.tries = tries;
         return deposition_scene(to_shapes(semi_axes), material, container_width, seed,
-                                scene_options(gravity, dt_safety, verlet_margin, threads), col);
+                                scene_options(gravity, dt_safety, verlet_margin, threads,
+                                              on_unstable_dt, energy_tolerance),
+                                col);
       },
       pyb::arg("semi_axes"), pyb::arg("material"), pyb::arg("container_width"), pyb::arg("seed"),
       pyb::arg("gravity") = pyb::make_tuple(0.0, 0.0, -9.81), pyb::arg("dt_safety") = 0.3,
       pyb::arg("verlet_margin") = pyb::none(), pyb::arg("threads") = 0, pyb::arg("tries") = 8,
+      pyb::arg("on_unstable_dt") = "adapt", pyb::arg("energy_tolerance") = 0.5,
       "DemScene of the particles at rest in a column above the floor of an open-top box "
       "[-w/2, w/2]^2 x [0, top] (side walls as tall as the column), without overlap, with random "
       "orientations; deterministic for a seed. ValueError if a particle cannot fit the width.");

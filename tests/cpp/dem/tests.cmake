@@ -4,4 +4,5 @@ polyell_cpp_test(test_dem
   cpp/dem/test_contact_law.cpp
   cpp/dem/test_dynamics.cpp
   cpp/dem/test_deposition.cpp
+  cpp/dem/test_guards.cpp
 )

@@ -1,0 +1,322 @@
+// SPDX-License-Identifier: MIT
+// DemScene checkpoints: the dynamic state as a binary snapshot (shape/snapshot.hpp).
+//
+// Saved: everything a step reads that is not a function of the constructor's inputs — the
+// leap-frog state (x, q at t; v, L at t - dt/2), the forces at t, the Verlet bookkeeping, the
+// candidate pairs with their warm-start normals, tangential springs and separation
+// certificates, the wall contacts, the last contact outputs, time, step, dt, energies and
+// statistics. Not saved, rebuilt: the per-body pair index (a function of the pair list) and
+// the shape-frame pose (a function of the principal-frame one). The constants the dynamics
+// depend on (particle count and semi-axes, material, container, gravity, Verlet margin) are
+// saved too and must match the receiving scene, so a snapshot cannot be restored into a
+// different experiment. The thread count is not part of it: results do not depend on it.
+#include <sstream>
+#include <stdexcept>
+
+#include "dem/scene.hpp"
+#include "shape/snapshot.hpp"
+
+namespace polyell {
+
+namespace {
+
+constexpr const char* kKind = "DemScene";
+constexpr std::uint32_t kVersion = 1;
+
+void put_cache(SnapshotWriter& w, const ContactCache& c) {
+  w.put(c.normal);
+  w.put(c.valid);
+}
+void get_cache(SnapshotReader& r, ContactCache& c) {
+  c.normal = r.get_vec3();
+  c.valid = r.get_bool();
+}
+
+std::string number(double v) {
+  std::ostringstream o;
+  o.precision(17);
+  o << v;
+  return o.str();
+}
+
+/// Saved constant `what` must equal the scene's.
+void expect_same(SnapshotReader& r, double mine, const std::string& what) {
+  const double saved = r.get_double();
+  if (!(saved == mine) && !(saved != saved && mine != mine))
+    r.fail(what + " is " + number(saved) + " in the snapshot but " + number(mine) +
+           " in this scene (resume with the options the checkpoint was written with)");
+}
+
+void expect_same(SnapshotReader& r, const Vec3& mine, const std::string& what) {
+  expect_same(r, mine.x, what + ".x");
+  expect_same(r, mine.y, what + ".y");
+  expect_same(r, mine.z, what + ".z");
+}
+
+void put_material(SnapshotWriter& w, const Material& m) {
+  for (double v : {m.density, m.young, m.poisson, m.friction, m.restitution, m.local_damping,
+                   m.damping_ratio})
+    w.put(v);
+}
+
+void check_material(SnapshotReader& r, const Material& m) {
+  expect_same(r, m.density, "material density");
+  expect_same(r, m.young, "material young");
+  expect_same(r, m.poisson, "material poisson");
+  expect_same(r, m.friction, "material friction");
+  expect_same(r, m.restitution, "material restitution");
+  expect_same(r, m.local_damping, "material local_damping");
+  expect_same(r, m.damping_ratio, "material damping_ratio");
+}
+
+}  // namespace
+
+void DemScene::put_pair_state(SnapshotWriter& w, const PairState& s) {
+  put_cache(w, s.cache);
+  w.put(s.history.xi);
+  w.put(s.history.stiffness);
+  w.put(s.history.energy);
+  w.put(s.history.damping_force);
+  w.put(s.active);
+  w.put(s.certified);
+  w.put(s.cert_gap);
+  w.put(s.cert_travel);
+}
+
+void DemScene::get_pair_state(SnapshotReader& r, PairState& s) {
+  get_cache(r, s.cache);
+  s.history.xi = r.get_vec3();
+  s.history.stiffness = r.get_double();
+  s.history.energy = r.get_double();
+  s.history.damping_force = r.get_double();
+  s.active = r.get_bool();
+  s.certified = r.get_bool();
+  s.cert_gap = r.get_double();
+  s.cert_travel = r.get_double();
+}
+
+void DemScene::put_output(SnapshotWriter& w, const ContactOutput& o) {
+  w.put(o.active);
+  w.put(o.sliding);
+  w.put(o.not_converged);
+  w.put(o.cold);
+  w.put(o.iterations);
+  for (const Vec3* v : {&o.force, &o.torque_a, &o.torque_b, &o.point, &o.normal}) w.put(*v);
+  for (double v : {o.depth, o.elastic, o.damping_work, o.friction_work}) w.put(v);
+}
+
+void DemScene::get_output(SnapshotReader& r, ContactOutput& o) {
+  o.active = r.get_bool();
+  o.sliding = r.get_bool();
+  o.not_converged = r.get_bool();
+  o.cold = r.get_bool();
+  o.iterations = r.get_int();
+  for (Vec3* v : {&o.force, &o.torque_a, &o.torque_b, &o.point, &o.normal}) *v = r.get_vec3();
+  for (double* v : {&o.depth, &o.elastic, &o.damping_work, &o.friction_work}) *v = r.get_double();
+}
+
+std::string DemScene::save_state() const {
+  SnapshotWriter w(kKind, kVersion);
+  const std::size_t n = size();
+
+  w.section("constants");
+  w.put(static_cast<std::uint64_t>(n));
+  for (const PolyEllipsoid& s : shape_)
+    for (double a : s.semi_axes()) w.put(a);
+  put_material(w, material_);
+  w.put(static_cast<std::uint64_t>(container_.walls.size()));
+  for (const Wall& wall : container_.walls) {
+    w.put(wall.point);
+    w.put(wall.normal);
+  }
+  w.put(options_.gravity);
+  w.put(margin_);
+
+  w.section("clock");
+  w.put(dt_);
+  w.put(time_);
+  w.put(iteration_);
+  w.put(runaway_speed_);
+
+  w.section("bodies");
+  w.put_all(pos_);
+  w.put_all(vel_);
+  w.put_all(ang_mom_);
+  w.put_all(q_principal_);
+  w.put_all(omega_half_);
+  w.put_all(blocked_, [](SnapshotWriter& sw, unsigned char b) { sw.put(b != 0); });
+  w.put_all(sweep_);
+  w.put_all(travel_);
+  w.put_all(resultant_);
+  w.put_all(force_);
+  w.put_all(torque_);
+  w.put_all(local_force_);
+  w.put_all(local_torque_);
+  w.put_all(local_work_);
+
+  w.section("pairs");
+  w.put_all(pairs_, [](SnapshotWriter& sw, const CandidatePair& c) {
+    sw.put(c.i);
+    sw.put(c.j);
+    for (std::int8_t s : c.shift) sw.put(static_cast<int>(s));
+  });
+  w.put_all(pair_state_, put_pair_state);
+  w.put_all(pair_out_, put_output);
+  w.put_all(wall_state_, put_pair_state);
+  w.put_all(wall_out_, put_output);
+  w.put(need_rebuild_);
+
+  w.section("bookkeeping");
+  for (double v : {dissipated_.dissipated_damping, dissipated_.dissipated_friction,
+                   dissipated_.dissipated_local, elastic_, mean_contact_force_, energy_reference_,
+                   energy_scale_, stability_dt_})
+    w.put(v);
+  w.put(static_cast<std::uint64_t>(active_contacts_));
+  w.put(static_cast<int>(stop_reason_));
+  w.put(stop_message_);
+  w.put(stats_.rebuilds);
+  w.put(static_cast<std::uint64_t>(stats_.candidate_pairs));
+  for (long v : {stats_.not_converged, stats_.narrow_queries, stats_.newton_iterations,
+                 stats_.cold_queries, stats_.dt_reductions})
+    w.put(v);
+  return w.finish();
+}
+
+void DemScene::load_state(const std::string& snapshot) {
+  SnapshotReader r(snapshot, kKind, kVersion);
+  const std::size_t n = size();
+
+  r.section("constants");
+  r.get_count(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    const auto& a = shape_[i].semi_axes();
+    for (int k = 0; k < 6; ++k)
+      expect_same(r, a[k], "particle " + std::to_string(i) + " semi-axis " + std::to_string(k));
+  }
+  check_material(r, material_);
+  r.get_count(container_.walls.size());
+  for (std::size_t k = 0; k < container_.walls.size(); ++k) {
+    expect_same(r, container_.walls[k].point, "wall " + std::to_string(k) + " point");
+    expect_same(r, container_.walls[k].normal, "wall " + std::to_string(k) + " normal");
+  }
+  expect_same(r, options_.gravity, "gravity");
+  expect_same(r, margin_, "verlet_margin");
+
+  // Read into a copy, so a damaged snapshot leaves this scene as it was.
+  r.section("clock");
+  const double dt = r.get_double();
+  if (!(dt > 0.0) || !(dt <= dt_crit_))
+    r.fail("dt " + number(dt) + " s is outside (0, " + number(dt_crit_) + "] s of this scene");
+  const double time = r.get_double();
+  const long iteration = r.get_i64();
+  const double runaway = r.get_double();
+
+  r.section("bodies");
+  std::vector<Vec3> pos, vel, ang_mom, omega_half, resultant, force, torque, local_force, local_torque;
+  std::vector<Quat> q_principal;
+  std::vector<unsigned char> blocked;
+  std::vector<double> sweep, travel, local_work;
+  const auto vec3 = [](SnapshotReader& sr, Vec3& v) { v = sr.get_vec3(); };
+  const auto real = [](SnapshotReader& sr, double& v) { v = sr.get_double(); };
+  r.get_all(pos, n, vec3);
+  r.get_all(vel, n, vec3);
+  r.get_all(ang_mom, n, vec3);
+  r.get_all(q_principal, n, [](SnapshotReader& sr, Quat& q) { q = sr.get_quat(); });
+  r.get_all(omega_half, n, vec3);
+  r.get_all(blocked, n, [](SnapshotReader& sr, unsigned char& b) { b = sr.get_bool() ? 1 : 0; });
+  r.get_all(sweep, n, real);
+  r.get_all(travel, n, real);
+  r.get_all(resultant, n, vec3);
+  r.get_all(force, n, vec3);
+  r.get_all(torque, n, vec3);
+  r.get_all(local_force, n, vec3);
+  r.get_all(local_torque, n, vec3);
+  r.get_all(local_work, n, real);
+
+  r.section("pairs");
+  std::vector<CandidatePair> pairs;
+  const std::size_t np = r.get_count_any(16);
+  pairs.resize(np);
+  for (CandidatePair& c : pairs) {
+    c.i = r.get_u32();
+    c.j = r.get_u32();
+    for (std::int8_t& s : c.shift) s = static_cast<std::int8_t>(r.get_int());
+    if (!(c.i < c.j && c.j < n))
+      r.fail("pair (" + std::to_string(c.i) + ", " + std::to_string(c.j) + ") out of range");
+  }
+  for (std::size_t p = 1; p < np; ++p)
+    if (!(pairs[p - 1].i < pairs[p].i || (pairs[p - 1].i == pairs[p].i && pairs[p - 1].j < pairs[p].j)))
+      r.fail("pairs are not sorted by (i, j) at entry " + std::to_string(p));
+  std::vector<PairState> pair_state, wall_state;
+  std::vector<ContactOutput> pair_out, wall_out;
+  r.get_all(pair_state, np, get_pair_state);
+  r.get_all(pair_out, np, get_output);
+  r.get_all(wall_state, n * container_.walls.size(), get_pair_state);
+  r.get_all(wall_out, n * container_.walls.size(), get_output);
+  const bool need_rebuild = r.get_bool();
+
+  r.section("bookkeeping");
+  EnergyBudget dissipated;
+  dissipated.dissipated_damping = r.get_double();
+  dissipated.dissipated_friction = r.get_double();
+  dissipated.dissipated_local = r.get_double();
+  const double elastic = r.get_double();
+  const double mean_contact_force = r.get_double();
+  const double energy_reference = r.get_double();
+  const double energy_scale = r.get_double();
+  const double stability_dt = r.get_double();
+  const std::size_t active_contacts = static_cast<std::size_t>(r.get_u64());
+  const int reason = r.get_int();
+  if (reason < 0 || reason > static_cast<int>(StopReason::Unstable))
+    r.fail("stop reason " + std::to_string(reason) + " unknown");
+  const std::string message = r.get_string();
+  SceneStats stats;
+  stats.rebuilds = r.get_i64();
+  stats.candidate_pairs = static_cast<std::size_t>(r.get_u64());
+  stats.not_converged = r.get_i64();
+  stats.narrow_queries = r.get_i64();
+  stats.newton_iterations = r.get_i64();
+  stats.cold_queries = r.get_i64();
+  stats.dt_reductions = r.get_i64();
+  r.done();
+
+  // Commit.
+  dt_ = dt;
+  time_ = time;
+  iteration_ = iteration;
+  runaway_speed_ = runaway;
+  pos_.swap(pos);
+  vel_.swap(vel);
+  ang_mom_.swap(ang_mom);
+  q_principal_.swap(q_principal);
+  omega_half_.swap(omega_half);
+  blocked_.swap(blocked);
+  sweep_.swap(sweep);
+  travel_.swap(travel);
+  resultant_.swap(resultant);
+  force_.swap(force);
+  torque_.swap(torque);
+  local_force_.swap(local_force);
+  local_torque_.swap(local_torque);
+  local_work_.swap(local_work);
+  pairs_.swap(pairs);
+  pair_state_.swap(pair_state);
+  pair_out_.swap(pair_out);
+  wall_state_.swap(wall_state);
+  wall_out_.swap(wall_out);
+  need_rebuild_ = need_rebuild;
+  dissipated_ = dissipated;
+  elastic_ = elastic;
+  mean_contact_force_ = mean_contact_force;
+  energy_reference_ = energy_reference;
+  energy_scale_ = energy_scale;
+  stability_dt_ = stability_dt;
+  active_contacts_ = active_contacts;
+  stop_reason_ = static_cast<StopReason>(reason);
+  stop_message_ = message;
+  stats_ = stats;
+  for (std::size_t i = 0; i < n; ++i) update_derived(i);
+  build_body_index();
+}
+
+}  // namespace polyell
