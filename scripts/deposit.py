@@ -47,7 +47,7 @@ PROG = "deposit.py"
 
 def options(argv):
     from polyell import SHAPES
-    from polyell.yade_bridge.cli import checked, non_negative, positive
+    from polyell.yade_bridge.cli import checked, non_negative, parse_args_resuming, positive
 
     p = argparse.ArgumentParser(prog=PROG, description=__doc__.split("\n\n")[0],
                                 formatter_class=argparse.ArgumentDefaultsHelpFormatter)
@@ -90,7 +90,8 @@ def options(argv):
     p.add_argument("--checkpoint-every", type=non_negative(int), default=CHECKPOINT_EVERY,
                    help="DEM steps between checkpoints in DIR/checkpoint (0: none; polyell engine)")
     p.add_argument("--resume", metavar="DIR", default=None,
-                   help="continue from DIR/checkpoint (written by --checkpoint-every)")
+                   help="continue from DIR/checkpoint (written by --checkpoint-every) exactly where it "
+                        "was; options not given take the checkpointed run's values, --out is DIR")
     p.add_argument("--vtk-every", type=non_negative(int), default=0,
                    help="DEM steps between VTK snapshots in DIR/vtk (0: final state only; polyell engine)")
     p.add_argument("--no-vtk", action="store_true", help="skip the final VTK files")
@@ -100,7 +101,7 @@ def options(argv):
         p.error("--resume and --checkpoint-every need --engine polyell")
     if args.from_dir and args.resume:
         p.error("--from and --resume exclude each other")
-    return args
+    return parse_args_resuming(p, argv)
 
 
 def start_state(args):
@@ -203,10 +204,12 @@ def main(argv):
         shape, note = state.get("shape", args.shape), f"resumed from {args.resume}"
         steps_before = int(state["steps"])
         vel, ang = packing.velocities, packing.angular_velocities
+        engine_state = cli.load_engine_state(args.resume, state)
     else:
         a, pos, ori, container, shape, note = start_state(args)
-        vel = ang = None
-    cli.check_container(a, pos, ori, container[0], container[1], "start state")
+        vel = ang = engine_state = None
+    if engine_state is None:  # a snapshot's bodies may rest pressed into the walls
+        cli.check_container(a, pos, ori, container[0], container[1], "start state")
     gravity = (0.0, 0.0, -args.gravity)
     material = dict(density=args.density, young=args.young, poisson=args.poisson,
                     friction=args.friction, restitution=args.restitution)
@@ -217,7 +220,7 @@ def main(argv):
                      sync_period=args.sync_period, max_speed=args.max_speed,
                      unbalanced_force=args.unbalanced_force,
                      max_steps=max(1, args.max_steps - steps_before), quiet=args.quiet,
-                     **dem_scene_options(args, gravity), **material)
+                     state=engine_state, **dem_scene_options(args, gravity), **material)
         ad = drv.adapter
         cli.PeriodicOutputs(
             args.out, steps=lambda: steps_before + ad.steps - ad.steps0,
@@ -225,7 +228,8 @@ def main(argv):
             extra=lambda: {"method": "dem_deposition", "shape": shape,
                            "container_lo": container[0], "container_hi": container[1],
                            "parameters": params},
-            checkpoint_every=args.checkpoint_every, vtk_every=args.vtk_every).install()
+            checkpoint_every=args.checkpoint_every, vtk_every=args.vtk_every,
+            engine_state=ad.scene.save_state).install()
         cli.install_signal_handlers()
         reason = pe.run()
         adapter = drv.adapter

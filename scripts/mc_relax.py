@@ -36,7 +36,7 @@ PROG = "mc_relax.py"
 
 def options(argv):
     from polyell import SHAPES
-    from polyell.yade_bridge.cli import checked, non_negative, positive
+    from polyell.yade_bridge.cli import checked, non_negative, parse_args_resuming, positive
 
     p = argparse.ArgumentParser(prog=PROG, description=__doc__.split("\n\n")[0],
                                 formatter_class=argparse.ArgumentDefaultsHelpFormatter)
@@ -60,12 +60,13 @@ def options(argv):
     p.add_argument("--checkpoint-every", type=non_negative(int), default=CHECKPOINT_EVERY,
                    help="MC steps between checkpoints in DIR/checkpoint (0: none)")
     p.add_argument("--resume", metavar="DIR", default=None,
-                   help="continue from DIR/checkpoint (written by --checkpoint-every)")
+                   help="continue from DIR/checkpoint (written by --checkpoint-every) exactly where it "
+                        "was; options not given take the checkpointed run's values, --out is DIR")
     p.add_argument("--vtk-every", type=non_negative(int), default=0,
                    help="MC steps between VTK snapshots in DIR/vtk (0: final state only)")
     p.add_argument("--no-vtk", action="store_true", help="skip the final VTK files")
     p.add_argument("--quiet", action="store_true", help="no progress lines")
-    return p.parse_args(argv)
+    return parse_args_resuming(p, argv)
 
 
 def main(argv):

@@ -97,14 +97,23 @@ def dem(semi_axes, positions, orientations, *, container, density: float = 2650.
         angular_velocities=None, substeps: int = 200, sync_period: int = 5,
         max_speed=None, unbalanced_force: float = 1e-2, max_steps: int = 2_000_000,
         plot_period: int = 5, progress_seconds: float = 5.0, quiet: bool = False,
-        **scene_options) -> Driver:
+        state: bytes | None = None, **scene_options) -> Driver:
     """A polyell.DemScene of the given state (positions are CENTROIDS) in the open-top box
-    container = (lo, hi), mirrored and attached. Units: SI (kg/m^3, Pa, m/s)."""
+    container = (lo, hi), mirrored and attached. Units: SI (kg/m^3, Pa, m/s).
+
+    state: a DemScene.save_state() snapshot (a checkpoint's state.bin) to continue from
+    instead of positions/velocities: the run goes on bitwise as the one that wrote it (contact
+    history, time step and step count included). ValueError if it was written by a scene of
+    other shapes, material, container or options."""
     lo, hi = (np.asarray(v, float) for v in container)
     material = dict(density=density, young=young, poisson=poisson, friction=friction,
                     restitution=restitution, local_damping=local_damping)
     make = _dem_factory(material, lo, hi, scene_options)
-    scene = make(positions, orientations, velocities, angular_velocities, semi_axes)
+    if state is None:
+        scene = make(positions, orientations, velocities, angular_velocities, semi_axes)
+    else:
+        scene = make(positions, orientations, None, None, semi_axes)
+        scene.load_state(bytes(state))
     return _attach_dem(scene, semi_axes, (lo, hi), material, scene_options, make, substeps,
                        sync_period, max_speed, unbalanced_force, max_steps, plot_period,
                        progress_seconds, quiet)

@@ -265,6 +265,59 @@ def test_sigterm_keeps_checkpoint_and_writes_outputs(tmp_path):
     assert not [f for f in os.listdir(tmp_path) if f.endswith(".tmp")]
 
 
+def _interrupt(script, args, out, checkpoint_steps):
+    """Start script with checkpoints, SIGTERM it once a checkpoint exists; returns its steps."""
+    import signal
+    import time
+
+    env = dict(os.environ)
+    here = os.path.dirname(os.path.dirname(os.path.abspath(io.__file__)))
+    env["PYTHONPATH"] = os.pathsep.join(p for p in (here, env.get("PYTHONPATH")) if p)
+    env["OMP_NUM_THREADS"] = "2"
+    proc = subprocess.Popen([YADE, "-n", "-x", os.path.join(SCRIPTS, script), *map(str, args),
+                             "--out", str(out), "--checkpoint-every", str(checkpoint_steps),
+                             "--no-vtk", "--quiet"], env=env, stdin=subprocess.DEVNULL,
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    state = out / "checkpoint" / "state.json"
+    t0 = time.time()
+    while not state.exists() and time.time() - t0 < 60 and proc.poll() is None:
+        time.sleep(0.02)
+    assert state.exists(), "no checkpoint was written"
+    proc.send_signal(signal.SIGTERM)
+    _, err = proc.communicate(timeout=60)
+    assert proc.returncode == 128 + signal.SIGTERM, err[-2000:]
+    return json.loads(state.read_text())["steps"]
+
+
+@pytest.mark.parametrize("script, args, every", [
+    pytest.param("deposit.py", ["--shape", "carrot", "--n", 60, "--seed", 3, "--max-steps", 6000],
+                 500, marks=needs_dem, id="dem"),
+])
+def test_resumed_run_matches_uninterrupted(script, args, every, tmp_path):
+    ref, cut = tmp_path / "ref", tmp_path / "cut"
+    _ok(yade(os.path.join(SCRIPTS, script), *args, "--out", ref, "--no-vtk", "--quiet"))
+    done = json.loads((ref / "summary.json").read_text())["steps"]
+    at = _interrupt(script, args, cut, every)
+    assert 0 < at < done, f"checkpoint at step {at}, the whole run takes {done}"
+    ck = json.loads((cut / "checkpoint" / "state.json").read_text())
+    assert (cut / "checkpoint" / ck["engine_state"]["file"]).exists()
+    _ok(yade(os.path.join(SCRIPTS, script), "--resume", cut))  # every option from the checkpoint
+    summary = json.loads((cut / "summary.json").read_text())
+    assert summary["steps"] == done and summary["stop_reason"] != "interrupted"
+    assert (cut / "packing.csv").read_bytes() == (ref / "packing.csv").read_bytes()
+
+
+@needs_dem
+def test_damaged_engine_state_is_refused(tmp_path):
+    at = _interrupt("deposit.py", ["--n", 40, "--seed", 1, "--max-steps", 20000], tmp_path, 200)
+    ck = json.loads((tmp_path / "checkpoint" / "state.json").read_text())
+    assert ck["steps"] == at
+    blob = tmp_path / "checkpoint" / ck["engine_state"]["file"]
+    blob.write_bytes(blob.read_bytes()[:-7])
+    proc = yade(os.path.join(SCRIPTS, "deposit.py"), "--resume", tmp_path)
+    assert proc.returncode == 1 and "damaged" in proc.stderr and blob.name in proc.stderr
+
+
 def test_start_state_checks(tmp_path):
     from polyell.yade_bridge import cli
 

@@ -18,6 +18,8 @@ Output folder DIR:
 from __future__ import annotations
 
 import argparse
+import contextlib
+import hashlib
 import math
 import os
 import signal
@@ -78,6 +80,28 @@ def positive(kind):
 
 def non_negative(kind):
     return checked(kind, lambda v: v >= 0, ">= 0")
+
+
+def parse_args_resuming(parser: argparse.ArgumentParser, argv):
+    """parser.parse_args(argv); with --resume DIR, options not given on the command line take
+    the values the checkpoint's run was started with (DIR/checkpoint/state.json "parameters"),
+    so ``--resume DIR`` alone continues the same run, and --out defaults to DIR. ValueError
+    naming the file when the checkpoint cannot be read."""
+    args = parser.parse_args(argv)
+    if not getattr(args, "resume", None):
+        return args
+    path = os.path.join(args.resume, "checkpoint", "state.json")
+    params = io.read_summary(path, required=("parameters",))["parameters"]
+    if not isinstance(params, dict):
+        raise ValueError(f"{path}: 'parameters' is not an object")
+    known = {a.dest for a in parser._actions}
+    parser.set_defaults(**{k: v for k, v in params.items()
+                           if k in known and k not in ("resume", "out", "help")})
+    parser.set_defaults(out=None)
+    args = parser.parse_args(argv)
+    if args.out is None:
+        args.out = args.resume
+    return args
 
 
 def install_signal_handlers() -> None:
@@ -168,12 +192,51 @@ def write_history(path) -> bool:
 
 
 def write_checkpoint(out, *, semi_axes, positions, orientations, velocities=None,
-                     angular_velocities=None, state: dict) -> None:
-    """DIR/checkpoint/{packing.csv,state.json}, each atomic; state.json last."""
+                     angular_velocities=None, state: dict, engine_state: bytes | None = None) -> None:
+    """DIR/checkpoint/{packing.csv,state-<steps>.bin,state.json}, each atomic; state.json last.
+
+    engine_state: the engine's binary snapshot (DemScene/MonteCarloPacking.save_state()). It
+    goes to a file named by its step count and state.json records that name and its SHA-256,
+    so whenever the process dies, state.json names a complete snapshot; older snapshots are
+    removed once the new state.json is in place. A resume from it continues bitwise
+    (load_engine_state).
+    """
     folder = os.path.join(out, "checkpoint")
     io.write_packing(os.path.join(folder, "packing.csv"), semi_axes, positions, orientations,
                      velocities, angular_velocities)
+    state = dict(state)
+    name = None
+    if engine_state is not None:
+        blob = bytes(engine_state)
+        name = f"state-{int(state.get('steps', 0)):012d}.bin"
+        with io.atomic_write(os.path.join(folder, name), "wb") as f:
+            f.write(blob)
+        state["engine_state"] = {"file": name, "bytes": len(blob),
+                                 "sha256": hashlib.sha256(blob).hexdigest()}
     io.write_summary(os.path.join(folder, "state.json"), state)
+    for f in os.listdir(folder):
+        if f.startswith("state-") and f.endswith(".bin") and f != name:
+            with contextlib.suppress(OSError):
+                os.unlink(os.path.join(folder, f))
+
+
+def load_engine_state(folder, state: dict) -> bytes | None:
+    """The engine snapshot a checkpoint's state.json names (None for a checkpoint without one:
+    the run then restarts from packing.csv, without contact history or random stream).
+    ValueError naming the file when it is missing, truncated or does not match its SHA-256."""
+    entry = state.get("engine_state")
+    if entry is None:
+        return None
+    path = os.path.join(folder, "checkpoint", os.path.basename(str(entry.get("file", ""))))
+    try:
+        with open(path, "rb") as f:
+            blob = f.read()
+    except OSError as e:
+        raise ValueError(f"{path}: engine state named by state.json cannot be read ({e.strerror})") from None
+    if len(blob) != entry.get("bytes") or hashlib.sha256(blob).hexdigest() != entry.get("sha256"):
+        raise ValueError(f"{path}: engine state is damaged ({len(blob)} bytes, SHA-256 does not "
+                         f"match the {entry.get('bytes')} bytes state.json records)")
+    return blob
 
 
 class PeriodicOutputs:
@@ -181,11 +244,14 @@ class PeriodicOutputs:
 
     steps(): engine steps done so far (including those before a resume); state(): (semi_axes,
     positions, orientations, velocities, angular velocities); extra(): dict added to the
-    checkpoint's state.json (method, box, parameters, ...).
+    checkpoint's state.json (method, box, parameters, ...); engine_state(): the engine's binary
+    snapshot (bytes) written next to them, or None for none.
     """
 
-    def __init__(self, out, steps, state, extra, checkpoint_every: int, vtk_every: int):
+    def __init__(self, out, steps, state, extra, checkpoint_every: int, vtk_every: int,
+                 engine_state=None):
         self.out, self.steps, self.state, self.extra = out, steps, state, extra
+        self.engine_state = engine_state
         self.checkpoint_every, self.vtk_every = int(checkpoint_every), int(vtk_every)
         self._last_ck = self._last_vtk = steps()
         self.snapshots = 0
@@ -207,7 +273,8 @@ class PeriodicOutputs:
             self._last_ck = steps
             a, x, q, v, w = self.state()
             write_checkpoint(self.out, semi_axes=a, positions=x, orientations=q, velocities=v,
-                             angular_velocities=w, state=dict(self.extra(), steps=steps))
+                             angular_velocities=w, state=dict(self.extra(), steps=steps),
+                             engine_state=self.engine_state() if self.engine_state else None)
         if self.vtk_every and steps - self._last_vtk >= self.vtk_every:
             self._last_vtk = steps
             a, x, q, v, _ = self.state()
