@@ -88,9 +88,10 @@ def main(argv):
         packing, state = cli.load_checkpoint(args.resume, "monte_carlo")
         semi_axes = packing.semi_axes
         steps_before = int(state["steps"])
+        engine_state = cli.load_engine_state(args.resume, state)
         drv = pe.monte_carlo(semi_axes, seed=args.seed, positions=packing.positions,
                              orientations=packing.orientations, box_lo=state["box_lo"],
-                             box_size=state["box_size"], substeps=args.substeps,
+                             box_size=state["box_size"], state=engine_state, substeps=args.substeps,
                              sync_period=args.sync_period, max_steps=max(1, args.max_steps - steps_before),
                              density=args.density, quiet=args.quiet, **mc_options)
     else:
@@ -101,11 +102,12 @@ def main(argv):
 
     a = drv.adapter
     cli.PeriodicOutputs(
-        args.out, steps=lambda: steps_before + a.steps,
+        args.out, steps=lambda: steps_before + a.steps - a.steps0,
         state=lambda: (a.semi_axes, *a.state()),
         extra=lambda: {"method": "monte_carlo", "box_lo": np.asarray(a.mc.box_lo),
                        "box_size": np.asarray(a.mc.box_size), "parameters": params},
-        checkpoint_every=args.checkpoint_every, vtk_every=args.vtk_every).install()
+        checkpoint_every=args.checkpoint_every, vtk_every=args.vtk_every,
+        engine_state=a.mc.save_state).install()
     cli.install_signal_handlers()
     reason = pe.run()
     if cli.install_signal_handlers.received:
@@ -128,7 +130,7 @@ def main(argv):
         "engine": "polyell", "packing_fraction": phi, "packing_fraction_definition": phi_def,
         "box_packing_fraction": float(a.mc.packing_fraction),
         "coordination_number": z, "coordination": z_info,
-        "steps": steps_before + a.steps, "converged": bool(a.mc.converged),
+        "steps": steps_before + a.steps - a.steps0, "converged": bool(a.mc.converged),
         "mean_relative_overlap": float(a.mc.mean_relative_overlap),
         "stop_reason": reason, "wall_seconds": time.perf_counter() - t_start,
         "box_lo": box_lo, "box_size": box_size, "boundary": args.boundary,

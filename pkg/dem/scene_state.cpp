@@ -10,7 +10,6 @@
 // depend on (particle count and semi-axes, material, container, gravity, Verlet margin) are
 // saved too and must match the receiving scene, so a snapshot cannot be restored into a
 // different experiment. The thread count is not part of it: results do not depend on it.
-#include <sstream>
 #include <stdexcept>
 
 #include "dem/scene.hpp"
@@ -32,27 +31,6 @@ void get_cache(SnapshotReader& r, ContactCache& c) {
   c.valid = r.get_bool();
 }
 
-std::string number(double v) {
-  std::ostringstream o;
-  o.precision(17);
-  o << v;
-  return o.str();
-}
-
-/// Saved constant `what` must equal the scene's.
-void expect_same(SnapshotReader& r, double mine, const std::string& what) {
-  const double saved = r.get_double();
-  if (!(saved == mine) && !(saved != saved && mine != mine))
-    r.fail(what + " is " + number(saved) + " in the snapshot but " + number(mine) +
-           " in this scene (resume with the options the checkpoint was written with)");
-}
-
-void expect_same(SnapshotReader& r, const Vec3& mine, const std::string& what) {
-  expect_same(r, mine.x, what + ".x");
-  expect_same(r, mine.y, what + ".y");
-  expect_same(r, mine.z, what + ".z");
-}
-
 void put_material(SnapshotWriter& w, const Material& m) {
   for (double v : {m.density, m.young, m.poisson, m.friction, m.restitution, m.local_damping,
                    m.damping_ratio})
@@ -60,13 +38,13 @@ void put_material(SnapshotWriter& w, const Material& m) {
 }
 
 void check_material(SnapshotReader& r, const Material& m) {
-  expect_same(r, m.density, "material density");
-  expect_same(r, m.young, "material young");
-  expect_same(r, m.poisson, "material poisson");
-  expect_same(r, m.friction, "material friction");
-  expect_same(r, m.restitution, "material restitution");
-  expect_same(r, m.local_damping, "material local_damping");
-  expect_same(r, m.damping_ratio, "material damping_ratio");
+  r.expect_same(m.density, "material density");
+  r.expect_same(m.young, "material young");
+  r.expect_same(m.poisson, "material poisson");
+  r.expect_same(m.friction, "material friction");
+  r.expect_same(m.restitution, "material restitution");
+  r.expect_same(m.local_damping, "material local_damping");
+  r.expect_same(m.damping_ratio, "material damping_ratio");
 }
 
 }  // namespace
@@ -191,22 +169,23 @@ void DemScene::load_state(const std::string& snapshot) {
   for (std::size_t i = 0; i < n; ++i) {
     const auto& a = shape_[i].semi_axes();
     for (int k = 0; k < 6; ++k)
-      expect_same(r, a[k], "particle " + std::to_string(i) + " semi-axis " + std::to_string(k));
+      r.expect_same(a[k], "particle " + std::to_string(i) + " semi-axis " + std::to_string(k));
   }
   check_material(r, material_);
   r.get_count(container_.walls.size());
   for (std::size_t k = 0; k < container_.walls.size(); ++k) {
-    expect_same(r, container_.walls[k].point, "wall " + std::to_string(k) + " point");
-    expect_same(r, container_.walls[k].normal, "wall " + std::to_string(k) + " normal");
+    r.expect_same(container_.walls[k].point, "wall " + std::to_string(k) + " point");
+    r.expect_same(container_.walls[k].normal, "wall " + std::to_string(k) + " normal");
   }
-  expect_same(r, options_.gravity, "gravity");
-  expect_same(r, margin_, "verlet_margin");
+  r.expect_same(options_.gravity, "gravity");
+  r.expect_same(margin_, "verlet_margin");
 
   // Read into a copy, so a damaged snapshot leaves this scene as it was.
   r.section("clock");
   const double dt = r.get_double();
   if (!(dt > 0.0) || !(dt <= dt_crit_))
-    r.fail("dt " + number(dt) + " s is outside (0, " + number(dt_crit_) + "] s of this scene");
+    r.fail("dt " + SnapshotReader::number(dt) + " s is outside (0, " +
+           SnapshotReader::number(dt_crit_) + "] s of this scene");
   const double time = r.get_double();
   const long iteration = r.get_i64();
   const double runaway = r.get_double();

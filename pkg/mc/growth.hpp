@@ -44,6 +44,13 @@ class GrowthController {
   explicit GrowthController(const GrowthSchedule& schedule = {}) : schedule_(schedule) {}
   /// Linear scale factor (>= 1) to apply after step `step` whose mean relative overlap is eps.
   double factor(long step, double eps);
+  /// The controller's memory (the last progress check), for state snapshots.
+  long reference_step() const { return ref_step_; }
+  double reference_overlap() const { return ref_eps_; }
+  void restore(long reference_step, double reference_overlap) {
+    ref_step_ = reference_step;
+    ref_eps_ = reference_overlap;
+  }
 
  private:
   GrowthSchedule schedule_;

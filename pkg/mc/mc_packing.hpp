@@ -26,6 +26,7 @@
 #include <array>
 #include <cstdint>
 #include <functional>
+#include <string>
 #include <vector>
 
 #include "contact/broad_phase.hpp"
@@ -82,6 +83,15 @@ class MonteCarloPacking {
   double total_volume() const { return total_volume_; }
   /// Neighbour-list (candidate pair) rebuilds so far.
   long rebuilds() const { return rebuilds_; }
+
+  /// The relaxation's state as a binary snapshot (mc_state.cpp): an engine built from the same
+  /// semi-axes and options that is given it by load_state() continues bitwise as this one
+  /// would (same thread count).
+  std::string save_state() const;
+  /// Restore save_state()'s snapshot. Throws std::invalid_argument naming the mismatch (a
+  /// semi-axis, an option) or the damage (truncated or corrupted bytes); the engine is
+  /// unchanged then.
+  void load_state(const std::string& snapshot);
 
   /// Pairs closer than gap_tolerance (m, >= 0): depth > -gap_tolerance.
   std::vector<McContact> contacts(double gap_tolerance);

@@ -11,6 +11,7 @@
 #pragma once
 
 #include <cstdint>
+#include <cstdio>
 #include <cstring>
 #include <stdexcept>
 #include <string>
@@ -182,6 +183,18 @@ class SnapshotReader {
     for (T& item : items) get_one(*this, item);
   }
 
+  /// A saved constant that must equal the receiving engine's `mine` (bitwise, NaN == NaN).
+  void expect_same(double mine, const std::string& what) {
+    const double saved = get_double();
+    if (!(saved == mine) && !(saved != saved && mine != mine))
+      fail(what + " is " + number(saved) + " in the snapshot but " + number(mine) +
+           " here (resume with the options the checkpoint was written with)");
+  }
+  void expect_same(const Vec3& mine, const std::string& what) {
+    expect_same(mine.x, what + ".x");
+    expect_same(mine.y, what + ".y");
+    expect_same(mine.z, what + ".z");
+  }
   /// Call after the last section: trailing bytes mean a format mismatch.
   void done() {
     if (pos_ != end_) fail(std::to_string(end_ - pos_) + " unread bytes at the end");
@@ -190,6 +203,13 @@ class SnapshotReader {
   [[noreturn]] void fail(const std::string& what) const {
     std::string where = section_.empty() ? "" : " (section '" + section_ + "')";
     throw std::invalid_argument("state snapshot" + where + ": " + what);
+  }
+
+ /// v with all 17 significant digits, for messages.
+  static std::string number(double v) {
+    char buf[32];
+    std::snprintf(buf, sizeof buf, "%.17g", v);
+    return buf;
   }
 
  private:

@@ -45,8 +45,13 @@ _MC_OPTIONS = ("phi0", "boundary", "weight", "combine", "update", "rotation", "g
 def monte_carlo(semi_axes, seed: int = 0, *, density: float = 2650.0, substeps: int = 10,
                 sync_period: int = 5, max_steps: int = 100_000, plot_period: int = 1,
                 progress_seconds: float = 5.0, quiet: bool = False, positions=None,
-                orientations=None, box_lo=None, box_size=None, **mc_options) -> Driver:
+                orientations=None, box_lo=None, box_size=None, state: bytes | None = None,
+                **mc_options) -> Driver:
     """Build a polyell.MonteCarloPacking (options as its constructor), mirror and attach it.
+
+    state: a MonteCarloPacking.save_state() snapshot (a checkpoint's state-*.bin) to continue
+    from: the relaxation goes on bitwise as the one that wrote it (same thread count);
+    ValueError if it was written for other semi-axes or options.
 
     O.time counts MC steps (O.dt = substeps). With boundary="walls" the box is drawn as
     YADE Box walls that follow the box as it grows.
@@ -65,6 +70,8 @@ def monte_carlo(semi_axes, seed: int = 0, *, density: float = 2650.0, substeps: 
         mc = polyell.MonteCarloPacking(semi_axes, seed=seed, **mc_options)
     else:
         mc = make(positions, orientations, box_lo, box_size, semi_axes)
+    if state is not None:
+        mc.load_state(bytes(state))
     container = None
     if mc_options.get("boundary") == "walls":
         lo = np.asarray(mc.box_lo, float)

@@ -292,6 +292,7 @@ def _interrupt(script, args, out, checkpoint_steps):
 @pytest.mark.parametrize("script, args, every", [
     pytest.param("deposit.py", ["--shape", "carrot", "--n", 60, "--seed", 3, "--max-steps", 6000],
                  500, marks=needs_dem, id="dem"),
+    pytest.param("mc_relax.py", ["--shape", "half-dome", "--n", 300, "--seed", 5], 10, id="mc"),
 ])
 def test_resumed_run_matches_uninterrupted(script, args, every, tmp_path):
     ref, cut = tmp_path / "ref", tmp_path / "cut"

@@ -285,5 +285,64 @@ TEST(McPacking, SmallPeriodicBoxUsesEveryImage) {
   EXPECT_GT(closest, 2.0 * (1.0 - 1e-3));
 }
 
+TEST(McSnapshot, RestoredRelaxationContinuesBitwise) {
+  const Axes carrot{1.0, 0.4, 0.4, 0.4, 0.4, 0.4};
+  std::vector<Axes> axes;
+  for (int k = 0; k < 400; ++k) axes.push_back(scaled(carrot, 0.5 + 0.002 * k));
+  for (McBoundary boundary : {McBoundary::Periodic, McBoundary::Walls}) {
+    McOptions o;
+    o.boundary = boundary;
+    o.threads = 2;
+    MonteCarloPacking a(axes, 3, o);
+    a.step(25);
+    const std::string saved = a.save_state();
+    a.step(60);
+    // A different seed: every pose, pair and history must come from the snapshot.
+    MonteCarloPacking b(axes, 4, o);
+    b.load_state(saved);
+    EXPECT_EQ(b.steps(), 25);
+    b.step(60);
+    ASSERT_EQ(a.steps(), b.steps());
+    EXPECT_EQ(std::memcmp(a.centroids().data(), b.centroids().data(), sizeof(Vec3) * axes.size()), 0);
+    EXPECT_EQ(std::memcmp(a.orientations().data(), b.orientations().data(), sizeof(Quat) * axes.size()),
+              0);
+    EXPECT_EQ(a.overlap_history(), b.overlap_history());
+    EXPECT_EQ(a.rebuilds(), b.rebuilds());
+    EXPECT_EQ(a.save_state(), b.save_state());
+  }
+}
+
+TEST(McSnapshot, DamagedOrForeignSnapshotIsRefusedAndChangesNothing) {
+  std::vector<Axes> axes(60, sphere_axes(0.5));
+  McOptions o;
+  MonteCarloPacking a(axes, 1, o);
+  a.step(5);
+  const std::string saved = a.save_state();
+  MonteCarloPacking b(axes, 2, o);
+  const std::string before = b.save_state();
+  auto refused = [](MonteCarloPacking& e, const std::string& bytes, const char* words) {
+    try {
+      e.load_state(bytes);
+      ADD_FAILURE() << "accepted: " << words;
+    } catch (const std::invalid_argument& err) {
+      EXPECT_NE(std::string(err.what()).find(words), std::string::npos) << err.what();
+    }
+  };
+  refused(b, saved.substr(0, saved.size() / 2), "checksum");
+  std::string flipped = saved;
+  flipped[saved.size() / 3] ^= 0x10;
+  refused(b, flipped, "checksum");
+  refused(b, "junk", "not a polyell state snapshot");
+  EXPECT_EQ(b.save_state(), before);
+  McOptions other = o;
+  other.tolerance = 2e-4;
+  MonteCarloPacking stricter(axes, 1, other);
+  refused(stricter, saved, "option tolerance is 0.0001");
+  std::vector<Axes> bigger = axes;
+  bigger[7] = sphere_axes(0.6);
+  MonteCarloPacking larger(bigger, 1, o);
+  refused(larger, saved, "particle 7 semi-axis 0");
+}
+
 }  // namespace
 }  // namespace polyell

@@ -1,0 +1,169 @@
+// SPDX-License-Identifier: MIT
+// MonteCarloPacking checkpoints: the relaxation's state as a binary snapshot
+// (shape/snapshot.hpp).
+//
+// Saved: the poses (centroids as stored, unwrapped between rebuilds), the box, the
+// neighbour-list bookkeeping (surface drift bounds, the rebuild flag and count), the candidate
+// pairs with their periodic images and warm-start normals, the growth controller's memory, the
+// overlap and packing-fraction histories and the convergence flag. Not saved, recomputed: the
+// world-frame poses, boxes and mobilities (functions of the poses) and the per-step buffers.
+// The constants the moves depend on (semi-axes and every option but the thread count) are
+// saved too and must match the receiving engine.
+#include <cmath>
+#include <stdexcept>
+
+#include "mc/mc_packing.hpp"
+#include "shape/snapshot.hpp"
+
+namespace polyell {
+
+namespace {
+
+constexpr const char* kKind = "MonteCarloPacking";
+constexpr std::uint32_t kVersion = 1;
+
+// The options as numbers, in a fixed order with their names (threads excluded: a snapshot
+// resumes on any thread count the caller picks).
+template <class F>
+void for_each_option(const McOptions& o, F f) {
+  f(o.phi0, "phi0");
+  f(static_cast<double>(o.boundary), "boundary");
+  f(static_cast<double>(o.weight), "weight");
+  f(static_cast<double>(o.combine), "combine");
+  f(static_cast<double>(o.update), "update");
+  f(o.rotation ? 1.0 : 0.0, "rotation");
+  f(static_cast<double>(o.growth.kind), "growth");
+  f(o.growth.rate, "growth_rate");
+  f(static_cast<double>(o.growth.window), "growth_window");
+  f(o.growth.progress, "growth_progress");
+  f(o.tolerance, "tolerance");
+  f(o.relaxation, "relaxation");
+  f(o.max_rotation, "max_rotation");
+  f(o.skin, "skin");
+  f(o.contact.tolerance, "contact tolerance");
+  f(static_cast<double>(o.contact.max_iterations), "contact max_iterations");
+  f(static_cast<double>(o.contact.cold_starts), "contact cold_starts");
+  f(o.contact.verify_warm ? 1.0 : 0.0, "contact verify_warm");
+}
+
+}  // namespace
+
+std::string MonteCarloPacking::save_state() const {
+  SnapshotWriter w(kKind, kVersion);
+  const std::size_t n = size();
+
+  w.section("constants");
+  w.put(static_cast<std::uint64_t>(n));
+  for (const PolyEllipsoid& s : shapes_)
+    for (double a : s.semi_axes()) w.put(a);
+  for_each_option(opt_, [&](double v, const char*) { w.put(v); });
+
+  w.section("poses");
+  w.put_all(centroid_);
+  w.put_all(quat_);
+  w.put(box_lo_);
+  w.put(box_size_);
+
+  w.section("neighbours");
+  w.put_all(drift_);
+  w.put(growth_drift_);
+  w.put(rebuild_);
+  w.put(static_cast<std::int64_t>(rebuilds_));
+  w.put_all(pairs_, [](SnapshotWriter& sw, const Pair& p) {
+    sw.put(p.i);
+    sw.put(p.j);
+    for (int k = 0; k < 3; ++k) sw.put(static_cast<int>(p.shift[k]));
+    sw.put(p.cache.normal);
+    sw.put(p.cache.valid);
+  });
+
+  w.section("progress");
+  w.put(static_cast<std::int64_t>(growth_.reference_step()));
+  w.put(growth_.reference_overlap());
+  w.put_all(eps_history_);
+  w.put_all(phi_history_);
+  w.put(static_cast<std::uint64_t>(overlap_count_));
+  w.put(converged_);
+  return w.finish();
+}
+
+void MonteCarloPacking::load_state(const std::string& snapshot) {
+  SnapshotReader r(snapshot, kKind, kVersion);
+  const std::size_t n = size();
+
+  r.section("constants");
+  r.get_count(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    const auto& a = shapes_[i].semi_axes();
+    for (int k = 0; k < 6; ++k)
+      r.expect_same(a[k], "particle " + std::to_string(i) + " semi-axis " + std::to_string(k));
+  }
+  for_each_option(opt_, [&](double v, const char* name) { r.expect_same(v, std::string("option ") + name); });
+
+  // Read into copies, so a damaged snapshot leaves this engine as it was.
+  const auto vec3 = [](SnapshotReader& sr, Vec3& v) { v = sr.get_vec3(); };
+  const auto real = [](SnapshotReader& sr, double& v) { v = sr.get_double(); };
+  r.section("poses");
+  std::vector<Vec3> centroid;
+  std::vector<Quat> quat;
+  r.get_all(centroid, n, vec3);
+  r.get_all(quat, n, [](SnapshotReader& sr, Quat& q) { q = sr.get_quat(); });
+  const Vec3 box_lo = r.get_vec3(), box_size = r.get_vec3();
+  for (std::size_t i = 0; i < n; ++i)
+    if (!std::isfinite(centroid[i].x + centroid[i].y + centroid[i].z))
+      r.fail("particle " + std::to_string(i) + " has a non-finite centroid");
+  if (!(box_size.x > 0.0 && box_size.y > 0.0 && box_size.z > 0.0) ||
+      !std::isfinite(box_size.x + box_size.y + box_size.z + box_lo.x + box_lo.y + box_lo.z))
+    r.fail("bad box");
+
+  r.section("neighbours");
+  std::vector<double> drift;
+  r.get_all(drift, n, real);
+  const double growth_drift = r.get_double();
+  const bool rebuild = r.get_bool();
+  const long rebuilds = r.get_i64();
+  std::vector<Pair> pairs(r.get_count_any(2 * 8 + 3 * 8 + 3 * 8 + 1));
+  for (Pair& p : pairs) {
+    p.i = r.get_u32();
+    p.j = r.get_u32();
+    if (p.i >= n || p.j >= n || p.i >= p.j)
+      r.fail("pair (" + std::to_string(p.i) + ", " + std::to_string(p.j) + ") is not a pair of " +
+             std::to_string(n) + " particles");
+    for (int k = 0; k < 3; ++k) {
+      const int s = r.get_int();
+      if (s < -127 || s > 127) r.fail("periodic image shift " + std::to_string(s));
+      p.shift[k] = static_cast<std::int8_t>(s);
+    }
+    p.cache.normal = r.get_vec3();
+    p.cache.valid = r.get_bool();
+  }
+
+  r.section("progress");
+  const long ref_step = r.get_i64();
+  const double ref_eps = r.get_double();
+  std::vector<double> eps, phi;
+  eps.resize(r.get_count_any(8));
+  for (double& v : eps) v = r.get_double();
+  r.get_all(phi, eps.size(), real);
+  const std::size_t overlap_count = r.get_u64();
+  const bool converged = r.get_bool();
+  r.done();
+
+  centroid_.swap(centroid);
+  quat_.swap(quat);
+  box_lo_ = box_lo;
+  box_size_ = box_size;
+  drift_.swap(drift);
+  growth_drift_ = growth_drift;
+  rebuild_ = rebuild;
+  rebuilds_ = rebuilds;
+  pairs_.swap(pairs);
+  growth_.restore(ref_step, ref_eps);
+  eps_history_.swap(eps);
+  phi_history_.swap(phi);
+  overlap_count_ = overlap_count;
+  converged_ = converged;
+  update_poses();  // the world-frame state the queries (contacts(), ...) read
+}
+
+}  // namespace polyell
