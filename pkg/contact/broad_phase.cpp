@@ -102,21 +102,41 @@ void BroadPhase::find_pairs(const Aabb* boxes, std::size_t n, double margin,
       c1 = std::clamp(c1, 0L, dims[k] - 1);
     }
   };
-  // Visits every cell a box covers: f(wrapped cell id, image per axis).
-  auto for_cells = [&](const Aabb& box, const long* r0, const long* r1, auto&& f) {
-    (void)box;
-    for (long cz = r0[2]; cz <= r1[2]; ++cz)
-      for (long cy = r0[1]; cy <= r1[1]; ++cy)
+  // Wrapped cell index and periodic image of unwrapped index u along axis k. A box lies within
+  // one period of the box, so the integer division is only the fallback.
+  auto wrap_axis = [&](long u, int k, long& w, std::int8_t& image) {
+    const long d = dims[k];
+    if (!periodic_ || (u >= 0 && u < d)) {
+      w = u;
+      image = 0;
+    } else if (u < 0 && u >= -d) {
+      w = u + d;
+      image = -1;
+    } else if (u >= d && u < 2 * d) {
+      w = u - d;
+      image = 1;
+    } else {
+      w = wrap(u, d);
+      image = static_cast<std::int8_t>((u - w) / d);
+    }
+  };
+  // Visits every cell a box covers: f(wrapped cell id, image per axis, first), where bit k of
+  // `first` says the cell is the box's first along axis k (its lower corner's cell there).
+  auto for_cells = [&](const long* r0, const long* r1, auto&& f) {
+    std::int8_t image[3];
+    long w[3];
+    for (long cz = r0[2]; cz <= r1[2]; ++cz) {
+      wrap_axis(cz, 2, w[2], image[2]);
+      for (long cy = r0[1]; cy <= r1[1]; ++cy) {
+        wrap_axis(cy, 1, w[1], image[1]);
+        const std::size_t row = static_cast<std::size_t>((w[2] * dims[1] + w[1]) * dims[0]);
+        const unsigned first_yz = (cy == r0[1] ? 2u : 0u) | (cz == r0[2] ? 4u : 0u);
         for (long cx = r0[0]; cx <= r1[0]; ++cx) {
-          const long u[3] = {cx, cy, cz};
-          long w[3];
-          std::int8_t image[3];
-          for (int k = 0; k < 3; ++k) {
-            w[k] = periodic_ ? wrap(u[k], dims[k]) : u[k];
-            image[k] = static_cast<std::int8_t>((u[k] - w[k]) / dims[k]);
-          }
-          f(static_cast<std::size_t>((w[2] * dims[1] + w[1]) * dims[0] + w[0]), image);
+          wrap_axis(cx, 0, w[0], image[0]);
+          f(row + static_cast<std::size_t>(w[0]), image, first_yz | (cx == r0[0] ? 1u : 0u));
         }
+      }
+    }
   };
 
   // Counting sort of (cell, body) entries: count, prefix-sum, fill.
@@ -124,58 +144,65 @@ void BroadPhase::find_pairs(const Aabb* boxes, std::size_t n, double margin,
   for (std::size_t b = 0; b < n; ++b) {
     long r0[3], r1[3];
     for (int k = 0; k < 3; ++k) range(inflated_[b], k, r0[k], r1[k]);
-    for_cells(inflated_[b], r0, r1, [&](std::size_t c, const std::int8_t*) { ++cell_start_[c + 1]; });
+    for_cells(r0, r1, [&](std::size_t c, const std::int8_t*, unsigned) { ++cell_start_[c + 1]; });
   }
   for (std::size_t c = 0; c < ncell; ++c) cell_start_[c + 1] += cell_start_[c];
   entries_.resize(cell_start_[ncell]);
+  grouped_.resize(entries_.size());
   cursor_.assign(cell_start_.begin(), cell_start_.end() - 1);
   for (std::size_t b = 0; b < n; ++b) {
     long r0[3], r1[3];
     for (int k = 0; k < 3; ++k) range(inflated_[b], k, r0[k], r1[k]);
-    for_cells(inflated_[b], r0, r1, [&](std::size_t c, const std::int8_t* image) {
+    for_cells(r0, r1, [&](std::size_t c, const std::int8_t* image, unsigned first) {
       Entry& e = entries_[cursor_[c]++];
       e.body = static_cast<std::uint32_t>(b);
-      for (int k = 0; k < 3; ++k) {
-        e.lo[k] = static_cast<std::int32_t>(r0[k] - image[k] * dims[k]);
-        e.image[k] = image[k];
-      }
+      e.first = static_cast<std::uint8_t>(first);
+      for (int k = 0; k < 3; ++k) e.image[k] = image[k];
     });
   }
 
-  // Pairs per cell, reported only by the cell that owns their intersection's lower corner.
-  for (std::size_t c = 0; c < ncell; ++c) {
-    const long w[3] = {static_cast<long>(c % dims[0]), static_cast<long>((c / dims[0]) % dims[1]),
-                       static_cast<long>(c / (dims[0] * dims[1]))};
-    const std::uint32_t s = cell_start_[c], e = cell_start_[c + 1];
-    for (std::uint32_t p = s; p < e; ++p) {
-      const Entry& ep = entries_[p];
-      for (std::uint32_t q = p + 1; q < e; ++q) {
-        const Entry& eq = entries_[q];
-        // Both boxes cover this cell, so their intersection's lower corner lies in the cell
-        // max(lo_p, lo_q) (same frame); this cell reports the pair only if it is that one.
-        if (std::max(ep.lo[0], eq.lo[0]) != w[0] || std::max(ep.lo[1], eq.lo[1]) != w[1] ||
-            std::max(ep.lo[2], eq.lo[2]) != w[2])
-          continue;
-        const bool swap = ep.body > eq.body;
-        const Entry& ei = swap ? eq : ep;
-        const Entry& ej = swap ? ep : eq;
-        const Aabb& bi = inflated_[ei.body];
-        const Aabb& bj = inflated_[ej.body];
-        CandidatePair pair;
-        pair.i = ei.body;
-        pair.j = ej.body;
-        bool overlap = true;
-        for (int k = 0; k < 3 && overlap; ++k) {
-          // In this cell's frame body b is displaced by -image_b periods, so j is seen at
-          // image shift (image_i - image_j) relative to i.
-          const int shift = ei.image[k] - ej.image[k];
-          pair.shift[k] = static_cast<std::int8_t>(shift);
-          const double off = periodic_ ? shift * size_[k] : 0.0;
-          overlap = bi.lo[k] <= bj.hi[k] + off && bj.lo[k] + off <= bi.hi[k];
-        }
-        if (overlap) out.push_back(pair);
-      }
+  auto test_pair = [&](const Entry& ep, const Entry& eq) {
+    const bool swap = ep.body > eq.body;
+    const Entry& ei = swap ? eq : ep;
+    const Entry& ej = swap ? ep : eq;
+    const Aabb& bi = inflated_[ei.body];
+    const Aabb& bj = inflated_[ej.body];
+    CandidatePair pair;
+    pair.i = ei.body;
+    pair.j = ej.body;
+    for (int k = 0; k < 3; ++k) {
+      // In this cell's frame body b is displaced by -image_b periods, so j is seen at
+      // image shift (image_i - image_j) relative to i.
+      const int shift = ei.image[k] - ej.image[k];
+      pair.shift[k] = static_cast<std::int8_t>(shift);
+      const double off = periodic_ ? shift * size_[k] : 0.0;
+      if (!(bi.lo[k] <= bj.hi[k] + off && bj.lo[k] + off <= bi.hi[k])) return;
     }
+    out.push_back(pair);
+  };
+  // Pairs per cell, reported only by the cell that owns their intersection's lower corner:
+  // both boxes cover the cell, so that corner lies in it exactly when, along every axis, one
+  // of the two starts there (first_p | first_q == 7). Grouping a cell's entries by `first`
+  // enumerates just those pairs: group 7 meets every group, 3 meets 4, 5 and 6, 5 meets 2 and
+  // 6, 6 meets 1.
+  static constexpr unsigned kMeets[][2] = {{0, 7}, {1, 7}, {2, 7}, {3, 7}, {4, 7}, {5, 7},
+                                           {6, 7}, {3, 4}, {3, 5}, {3, 6}, {5, 6}, {1, 6},
+                                           {2, 5}};
+  for (std::size_t c = 0; c < ncell; ++c) {
+    const std::uint32_t s = cell_start_[c], e = cell_start_[c + 1];
+    if (e - s < 2) continue;
+    std::uint32_t group[9] = {0, 0, 0, 0, 0, 0, 0, 0, 0};
+    for (std::uint32_t p = s; p < e; ++p) ++group[entries_[p].first + 1];
+    for (int g = 0; g < 8; ++g) group[g + 1] += group[g];
+    std::uint32_t fill[8];
+    for (int g = 0; g < 8; ++g) fill[g] = s + group[g];
+    for (std::uint32_t p = s; p < e; ++p) grouped_[fill[entries_[p].first]++] = entries_[p];
+    const Entry* cell = grouped_.data() + s;
+    for (std::uint32_t p = group[7]; p < group[8]; ++p)
+      for (std::uint32_t q = p + 1; q < group[8]; ++q) test_pair(cell[p], cell[q]);
+    for (const auto& m : kMeets)
+      for (std::uint32_t p = group[m[0]]; p < group[m[0] + 1]; ++p)
+        for (std::uint32_t q = group[m[1]]; q < group[m[1] + 1]; ++q) test_pair(cell[p], cell[q]);
   }
   // Order by (i, j) in O(pairs): bucket by i (counting sort), then each short bucket by j.
   count_.assign(n + 1, 0);

@@ -5,8 +5,10 @@
 // 12.5) need no hierarchy, and an owner-cell rule instead of a hash set to report each pair
 // once: a pair is reported by the cell that holds the lower corner of the two boxes'
 // intersection. The owner test is done on integer cell indices before any coordinate is
-// read (floor is monotonic, so the owner of max(lo_i, lo_j) is max of the two lo cells), and
-// periodic images are integers carried by the entries, so no rounding decides a pair.
+// read (floor is monotonic, so the owner of max(lo_i, lo_j) is max of the two lo cells): each
+// entry records along which axes the cell is its box's first, and a cell pairs only the
+// entries that together are first along all three. Periodic images are integers carried by
+// the entries, so no rounding decides a pair.
 // Cost O(n + cells + pairs) per call; buffers are reused, so repeated calls with a similar n
 // do not allocate.
 //
@@ -51,17 +53,17 @@ class BroadPhase {
   bool periodic_ = false;
   Vec3 lo_, size_;
   double fixed_cell_ = 0.0, cell_ = 0.0;
-  // One (cell, body) entry: the body's lower-corner cell index in the frame of this cell
-  // (unwrapped: lo - image * dims in periodic mode) and the periodic image it is seen in.
+  // One (cell, body) entry: which axes the cell is the body's first along (bit k: the box's
+  // lower corner lies in this cell's slab along axis k) and the periodic image it is seen in.
   struct Entry {
     std::uint32_t body;
-    std::int32_t lo[3];
+    std::uint8_t first;
     std::int8_t image[3];
   };
   // Reused buffers.
   std::vector<std::uint32_t> cell_start_, cursor_, count_;
   std::vector<CandidatePair> scratch_;
-  std::vector<Entry> entries_;
+  std::vector<Entry> entries_, grouped_;
   std::vector<double> extents_;
   std::vector<Aabb> inflated_;
 };

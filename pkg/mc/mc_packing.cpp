@@ -31,7 +31,6 @@ void MonteCarloPacking::init(const std::vector<std::array<double, 6>>& semi_axes
   max_extent_ = 0.0;
   max_reach_ = 0.0;
   reach_.resize(n);
-  drift_.assign(n, 0.0);
   double mean_radius = 0.0;
   for (std::size_t i = 0; i < n; ++i) {
     shapes_.emplace_back(semi_axes[i]);  // validates, naming the bad semi-axis
@@ -52,7 +51,10 @@ void MonteCarloPacking::init(const std::vector<std::array<double, 6>>& semi_axes
   skin_ = opt_.skin * mean_radius;
   growth_ = GrowthController(opt_.growth);
   origin_.resize(n);
+  rot_.resize(n);
   mobility_.resize(n);
+  ref_centroid_.resize(n);
+  ref_quat_.resize(n);
   aabb_.resize(n);
   walls_.resize(n);
   adj_start_.resize(n + 1);

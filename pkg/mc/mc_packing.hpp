@@ -3,10 +3,16 @@
 // "Computer simulation of random packing of unequal particles", Phys. Rev. E 60 (1999)
 // 7098-7104, extended to (poly-)ellipsoids with rotations (the study, sec. "Extended Monte
 // Carlo Model"). One step:
-//   1. find overlapping pairs: candidates from BroadPhase on world AABBs inflated by a skin
-//      (rebuilt only when the accumulated surface displacement bound 2 max_i drift_i +
-//      growth drift reaches 2 skin), then the current AABBs, the cached separating normal
-//      and the warm-started kernel (one ContactCache per pair, kept while it is a candidate);
+//   1. find overlapping pairs: candidates from BroadPhase on world AABBs inflated by a skin,
+//      then the current AABBs, the bounding spheres, a separating-plane certificate (the
+//      cached normal, or the centre line before the first query) and the warm-started kernel
+//      (one ContactCache per pair, kept while it is a candidate). The candidates are rebuilt
+//      only when two particles could have closed the skin: with the reference poses of the
+//      last rebuild carried through the growth (affine, so it only widens the gaps between
+//      boxes), no surface point of i has moved further than
+//          delta_i = |c_i - c_i^ref| + 2 sin(theta_i / 2) reach_i
+//      (theta_i: angle of q_i q_i^ref*, reach_i: centroid-to-surface bound), and the list is
+//      rebuilt when the two largest delta_i add up to 2 skin;
 //   2. eps = mean over overlapping pairs (and wall contacts) of the relative overlap
 //            depth_ij / (R_i + R_j)    (R: volume-equivalent radius; a wall counts as a mirror
 //            image, depth / (2 R_i)); eps = 0 without overlaps. eps is recorded every step;
@@ -123,6 +129,8 @@ class MonteCarloPacking {
   void find_candidates(double margin, std::vector<Pair>& out);
   void merge_pairs(double margin);
   bool needs_rebuild() const;
+  void set_reference_poses();
+  double support(std::size_t i, const Vec3& n) const;
   bool separated(const Pair& p, const Vec3& offset) const;
   void evaluate_pairs();
   void evaluate_walls();
@@ -151,15 +159,16 @@ class MonteCarloPacking {
   double max_extent_ = 0.0;  // largest bounding diameter
   double max_reach_ = 0.0;   // largest centroid-to-surface distance bound
   double skin_ = 0.0;        // m
-  std::vector<double> reach_, drift_;
-  double growth_drift_ = 0.0;
+  std::vector<double> reach_;
+  std::vector<Vec3> ref_centroid_;  // centroids at the last rebuild, grown with the box
+  std::vector<Quat> ref_quat_;      // orientations at the last rebuild
   bool rebuild_ = true;
   long rebuilds_ = 0;
   GrowthController growth_;
 
   // State of the last evaluation and the buffers each step reuses.
   std::vector<Vec3> origin_;
-  std::vector<Mat3> mobility_;
+  std::vector<Mat3> rot_, mobility_;  // shape -> world; m I_world^-1
   std::vector<Aabb> aabb_;
   std::vector<CandidatePair> candidates_;
   std::vector<Pair> pairs_, next_pairs_;

@@ -3,9 +3,9 @@
 // (shape/snapshot.hpp).
 //
 // Saved: the poses (centroids as stored, unwrapped between rebuilds), the box, the
-// neighbour-list bookkeeping (surface drift bounds, the rebuild flag and count), the candidate
-// pairs with their periodic images and warm-start normals, the growth controller's memory, the
-// overlap and packing-fraction histories and the convergence flag. Not saved, recomputed: the
+// neighbour-list bookkeeping (the reference poses of the last rebuild, the rebuild flag and
+// count), the candidate pairs with their periodic images and warm-start normals, the growth
+// controller's memory, the overlap and packing-fraction histories and the convergence flag. Not saved, recomputed: the
 // world-frame poses, boxes and mobilities (functions of the poses) and the per-step buffers.
 // The constants the moves depend on (semi-axes and every option but the thread count) are
 // saved too and must match the receiving engine.
@@ -65,8 +65,8 @@ std::string MonteCarloPacking::save_state() const {
   w.put(box_size_);
 
   w.section("neighbours");
-  w.put_all(drift_);
-  w.put(growth_drift_);
+  w.put_all(ref_centroid_);
+  w.put_all(ref_quat_);
   w.put(rebuild_);
   w.put(static_cast<std::int64_t>(rebuilds_));
   w.put_all(pairs_, [](SnapshotWriter& sw, const Pair& p) {
@@ -102,12 +102,13 @@ void MonteCarloPacking::load_state(const std::string& snapshot) {
 
   // Read into copies, so a damaged snapshot leaves this engine as it was.
   const auto vec3 = [](SnapshotReader& sr, Vec3& v) { v = sr.get_vec3(); };
+  const auto quat4 = [](SnapshotReader& sr, Quat& q) { q = sr.get_quat(); };
   const auto real = [](SnapshotReader& sr, double& v) { v = sr.get_double(); };
   r.section("poses");
   std::vector<Vec3> centroid;
   std::vector<Quat> quat;
   r.get_all(centroid, n, vec3);
-  r.get_all(quat, n, [](SnapshotReader& sr, Quat& q) { q = sr.get_quat(); });
+  r.get_all(quat, n, quat4);
   const Vec3 box_lo = r.get_vec3(), box_size = r.get_vec3();
   for (std::size_t i = 0; i < n; ++i)
     if (!std::isfinite(centroid[i].x + centroid[i].y + centroid[i].z))
@@ -117,9 +118,10 @@ void MonteCarloPacking::load_state(const std::string& snapshot) {
     r.fail("bad box");
 
   r.section("neighbours");
-  std::vector<double> drift;
-  r.get_all(drift, n, real);
-  const double growth_drift = r.get_double();
+  std::vector<Vec3> ref_centroid;
+  std::vector<Quat> ref_quat;
+  r.get_all(ref_centroid, n, vec3);
+  r.get_all(ref_quat, n, quat4);
   const bool rebuild = r.get_bool();
   const long rebuilds = r.get_i64();
   std::vector<Pair> pairs(r.get_count_any(2 * 8 + 3 * 8 + 3 * 8 + 1));
@@ -153,8 +155,8 @@ void MonteCarloPacking::load_state(const std::string& snapshot) {
   quat_.swap(quat);
   box_lo_ = box_lo;
   box_size_ = box_size;
-  drift_.swap(drift);
-  growth_drift_ = growth_drift;
+  ref_centroid_.swap(ref_centroid);
+  ref_quat_.swap(ref_quat);
   rebuild_ = rebuild;
   rebuilds_ = rebuilds;
   pairs_.swap(pairs);

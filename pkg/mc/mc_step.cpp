@@ -3,6 +3,7 @@
 // mc_packing.hpp and mc_moves.hpp): poses, candidate pairs, pair and wall evaluation, the
 // mean relative overlap, the Jacobi or sequential moves, growth and periodic wrapping.
 #include <algorithm>
+#include <array>
 #include <cmath>
 
 #include "mc/mc_packing.hpp"
@@ -29,6 +30,14 @@ bool boxes_overlap(const Aabb& a, const Aabb& b, const Vec3& offset_b, double ma
 // Below this many items a parallel region costs more than it saves (and on a loaded machine a
 // descheduled thread stalls the barrier).
 inline bool parallel(long items) { return items >= 2048; }
+
+// h(d) = sqrt(sum_k a_k(sign d_k)^2 d_k^2) for unit d in the shape frame, written as
+// PolyEllipsoid::support_value is, so the boxes below are bitwise those of PolyEllipsoid::aabb.
+inline double support_local(const std::array<double, 6>& a, const Vec3& d) {
+  const double ax = d.x >= 0.0 ? a[0] : a[1], ay = d.y >= 0.0 ? a[2] : a[3],
+               az = d.z >= 0.0 ? a[4] : a[5];
+  return std::sqrt(ax * ax * d.x * d.x + ay * ay * d.y * d.y + az * az * d.z * d.z);
+}
 
 }  // namespace
 
@@ -62,12 +71,22 @@ void MonteCarloPacking::weights(std::size_t i, std::size_t j, double& wi, double
 
 void MonteCarloPacking::update_poses() {
   const long n = static_cast<long>(size());
+  const bool rotation = opt_.rotation;
 #pragma omp parallel for schedule(static) num_threads(thread_count()) if (parallel(n))
   for (long i = 0; i < n; ++i) {
     const Mat3 r = quat_[i].to_matrix();
-    origin_[i] = centroid_[i] - r * shapes_[i].centroid();
-    mobility_[i] = r * inv_inertia_local_[i] * r.transposed();
-    aabb_[i] = shapes_[i].aabb(origin_[i], quat_[i]);
+    const Vec3 o = centroid_[i] - r * shapes_[i].centroid();
+    rot_[i] = r;
+    origin_[i] = o;
+    if (rotation) mobility_[i] = r * inv_inertia_local_[i] * r.transposed();
+    // PolyEllipsoid::aabb inlined: world axis e_k in the shape frame is row k of R.
+    const std::array<double, 6>& a = shapes_[i].semi_axes();
+    Aabb& box = aabb_[i];
+    for (int k = 0; k < 3; ++k) {
+      const Vec3 e{r(k, 0), r(k, 1), r(k, 2)};
+      box.hi[k] = o[k] + support_local(a, e);
+      box.lo[k] = o[k] - support_local(a, -e);
+    }
   }
 }
 
@@ -113,15 +132,34 @@ void MonteCarloPacking::find_candidates(double margin, std::vector<Pair>& out) {
 
 bool MonteCarloPacking::needs_rebuild() const {
   if (rebuild_) return true;
-  double worst = 0.0;
-  for (double d : drift_) worst = std::max(worst, d);
-  return 2.0 * worst + growth_drift_ >= 2.0 * skin_;
+  // The two largest surface displacements since the rebuild (mc_packing.hpp, step 1).
+  double first = 0.0, second = 0.0;
+  const std::size_t n = size();
+  for (std::size_t i = 0; i < n; ++i) {
+    const Quat& q = quat_[i];
+    const Quat& p = ref_quat_[i];
+    // Vector part of q p*: its length is sin(theta / 2).
+    const double vx = -q.w * p.x + q.x * p.w - q.y * p.z + q.z * p.y;
+    const double vy = -q.w * p.y + q.x * p.z + q.y * p.w - q.z * p.x;
+    const double vz = -q.w * p.z - q.x * p.y + q.y * p.x + q.z * p.w;
+    const double delta = norm(centroid_[i] - ref_centroid_[i]) +
+                         2.0 * std::sqrt(vx * vx + vy * vy + vz * vz) * reach_[i];
+    if (delta > second) {
+      second = std::min(delta, first);
+      first = std::max(delta, first);
+    }
+  }
+  return first + second >= 2.0 * skin_;
+}
+
+void MonteCarloPacking::set_reference_poses() {
+  std::copy(centroid_.begin(), centroid_.end(), ref_centroid_.begin());
+  std::copy(quat_.begin(), quat_.end(), ref_quat_.begin());
 }
 
 void MonteCarloPacking::merge_pairs(double margin) {
   find_candidates(margin, next_pairs_);
-  std::fill(drift_.begin(), drift_.end(), 0.0);
-  growth_drift_ = 0.0;
+  set_reference_poses();
   rebuild_ = false;
   ++rebuilds_;
   // Both lists are sorted by (i, j, shift): carry each surviving pair's warm-start cache.
@@ -136,16 +174,31 @@ void MonteCarloPacking::merge_pairs(double margin) {
   pairs_.swap(next_pairs_);
 }
 
+double MonteCarloPacking::support(std::size_t i, const Vec3& n) const {
+  return dot(n, origin_[i]) + support_local(shapes_[i].semi_axes(), rot_[i].transpose_times(n));
+}
+
 bool MonteCarloPacking::separated(const Pair& p, const Vec3& offset) const {
-  // Boxes apart, or the cached normal still separates: h_i(n) + h_j(-n) < 0 is an exact
-  // certificate of no overlap, so the kernel is not needed for pairs that stay apart.
+  // Boxes apart, bounding spheres apart, or a separating plane: h_i(n) + h_j(-n) < 0 is an
+  // exact certificate of no overlap, so the kernel is not needed for pairs that stay apart.
   if (!boxes_overlap(aabb_[p.i], aabb_[p.j], offset, 0.0)) return true;
-  if (!p.cache.valid) return false;
-  const Vec3& n = p.cache.normal;
-  const double hi = dot(n, origin_[p.i]) + shapes_[p.i].support_value(quat_[p.i].inverse_rotate(n));
-  const double hj =
-      -dot(n, origin_[p.j] + offset) + shapes_[p.j].support_value(quat_[p.j].inverse_rotate(-n));
-  return hi + hj < 0.0;
+  const Vec3 d = origin_[p.j] + offset - origin_[p.i];
+  const double reach = shapes_[p.i].bounding_radius() + shapes_[p.j].bounding_radius();
+  const double d2 = norm2(d);
+  if (d2 > reach * reach) return true;
+  // Two spheres: the bounding spheres are exact, and the analytic kernel is cheaper than a plane.
+  if (shapes_[p.i].kind() == ShapeKind::Sphere && shapes_[p.j].kind() == ShapeKind::Sphere)
+    return false;
+  // The cached normal (the last query's), else the line between the origins: the kernel's
+  // cache is left as it is, so a first query still takes the kernel's global search.
+  Vec3 n;
+  if (p.cache.valid) {
+    n = p.cache.normal;
+  } else {
+    if (!(d2 > 0.0)) return false;
+    n = d / std::sqrt(d2);
+  }
+  return support(p.i, n) + (support(p.j, -n) - dot(n, offset)) < 0.0;
 }
 
 void MonteCarloPacking::evaluate_pairs() {
@@ -232,7 +285,6 @@ void MonteCarloPacking::apply_move(std::size_t i, Vec3 t, Vec3 r, int count) {
   if (opt_.combine == McCombine::Average) scale /= count;
   t *= scale;
   centroid_[i] += t;
-  drift_[i] += norm(t);
   if (!opt_.rotation) return;
   r *= scale;
   double angle = norm(r);
@@ -241,7 +293,6 @@ void MonteCarloPacking::apply_move(std::size_t i, Vec3 t, Vec3 r, int count) {
     angle = opt_.max_rotation;
   }
   quat_[i] = (Quat::from_rotation_vector(r) * quat_[i]).normalized();
-  drift_[i] += angle * reach_[i];  // no surface point moves further than angle x reach
 }
 
 void MonteCarloPacking::move_jacobi() {
@@ -353,17 +404,22 @@ void MonteCarloPacking::move_sequential() {
 
 void MonteCarloPacking::grow(double factor) {
   if (!(factor > 1.0)) return;
-  // A candidate pair's centroids are at most 2 (max_reach + skin) apart; growth moves them
-  // apart, but count it as closing too (the bound is symmetric and cheap).
-  growth_drift_ += (factor - 1.0) * 2.0 * (max_reach_ + skin_);
+  // The reference poses grow with the box: the growth only widens the gaps between the
+  // boxes (mc_packing.hpp, step 1), so only the moves count towards the skin.
   const std::size_t n = size();
   if (opt_.boundary == McBoundary::Periodic) {
-    for (std::size_t i = 0; i < n; ++i) centroid_[i] = box_lo_ + (centroid_[i] - box_lo_) * factor;
+    for (std::size_t i = 0; i < n; ++i) {
+      centroid_[i] = box_lo_ + (centroid_[i] - box_lo_) * factor;
+      ref_centroid_[i] = box_lo_ + (ref_centroid_[i] - box_lo_) * factor;
+    }
     box_size_ *= factor;
     return;
   }
   const Vec3 centre = box_lo_ + box_size_ * 0.5;
-  for (std::size_t i = 0; i < n; ++i) centroid_[i] = centre + (centroid_[i] - centre) * factor;
+  for (std::size_t i = 0; i < n; ++i) {
+    centroid_[i] = centre + (centroid_[i] - centre) * factor;
+    ref_centroid_[i] = centre + (ref_centroid_[i] - centre) * factor;
+  }
   box_size_ *= factor;
   box_lo_ = centre - box_size_ * 0.5;
 }

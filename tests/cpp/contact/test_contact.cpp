@@ -264,11 +264,12 @@ TEST(Contact, PoseValidationNamesTheBadValue) {
 }
 
 std::set<std::tuple<int, int, int, int, int>> brute_pairs(const std::vector<Aabb>& boxes,
-                                                          double margin, const Vec3* size) {
+                                                          double margin, const Vec3* size,
+                                                          int images = 1) {
   std::set<std::tuple<int, int, int, int, int>> out;
   for (std::size_t i = 0; i < boxes.size(); ++i)
     for (std::size_t j = i + 1; j < boxes.size(); ++j) {
-      const int range = size ? 1 : 0;
+      const int range = size ? images : 0;
       for (int sx = -range; sx <= range; ++sx)
         for (int sy = -range; sy <= range; ++sy)
           for (int sz = -range; sz <= range; ++sz) {
@@ -310,6 +311,48 @@ TEST(BroadPhase, FindsExactlyTheOverlappingBoxesOpenAndPeriodic) {
     EXPECT_TRUE(std::is_sorted(pairs.begin(), pairs.end(), [](const CandidatePair& x, const CandidatePair& y) {
       return x.i != y.i ? x.i < y.i : x.j < y.j;
     }));
+  }
+}
+
+TEST(BroadPhase, RandomScenesMatchBruteForceOpenAndPeriodic) {
+  // Seeded random scenes against the all-pairs reference: few and many bodies, boxes up to
+  // just under half the period, bodies up to 0.3 periods outside the box (unwrapped, as the
+  // MC stores them between rebuilds), and forced cell sizes from many cells per box to a
+  // grid of one or two cells per axis (a box covering a wrapped cell twice).
+  test::Rng rng(2024);
+  BroadPhase bp;  // reused across scenes, as the engines do
+  std::vector<CandidatePair> pairs;
+  for (int scene = 0; scene < 240; ++scene) {
+    const bool periodic = scene % 2 == 1;
+    const Vec3 size{rng.uniform(6.0, 14.0), rng.uniform(6.0, 14.0), rng.uniform(6.0, 14.0)};
+    const double smallest = std::min({size.x, size.y, size.z});
+    const int n = 2 + static_cast<int>(rng.uniform() * (scene % 3 == 0 ? 12 : 300));
+    const double margin = rng.uniform() < 0.2 ? 0.0 : rng.uniform(0.0, 0.3);
+    std::vector<Aabb> boxes;
+    for (int b = 0; b < n; ++b) {
+      const double big = rng.uniform() < 0.05 ? 0.24 * smallest - margin : 1.0;
+      const Vec3 h{rng.uniform(0.02, big), rng.uniform(0.02, big), rng.uniform(0.02, big)};
+      const double out = periodic ? 0.3 : 0.0;
+      const Vec3 c{rng.uniform(-out, 1.0 + out) * size.x, rng.uniform(-out, 1.0 + out) * size.y,
+                   rng.uniform(-out, 1.0 + out) * size.z};
+      boxes.push_back({c - h, c + h});
+    }
+    const double u = rng.uniform();
+    bp.set_cell_size(u < 0.3 ? 0.0 : u < 0.6 ? rng.uniform(0.2, 1.0) : rng.uniform(0.3, 1.0) * smallest);
+    if (periodic) {
+      bp.set_periodic({0, 0, 0}, size);
+    } else {
+      bp.set_open();
+    }
+    bp.find_pairs(boxes.data(), boxes.size(), margin, pairs);
+    std::set<std::tuple<int, int, int, int, int>> got;
+    for (const CandidatePair& p : pairs)
+      ASSERT_TRUE(got.insert({int(p.i), int(p.j), p.shift[0], p.shift[1], p.shift[2]}).second)
+          << "scene " << scene << ": duplicate pair " << p.i << "," << p.j;
+    ASSERT_EQ(got, brute_pairs(boxes, margin, periodic ? &size : nullptr, 2)) << "scene " << scene;
+    ASSERT_TRUE(std::is_sorted(pairs.begin(), pairs.end(), [](const CandidatePair& x, const CandidatePair& y) {
+      return x.i != y.i ? x.i < y.i : x.j < y.j;
+    })) << "scene " << scene;
   }
 }
 
