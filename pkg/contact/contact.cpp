@@ -167,29 +167,6 @@ ContactResult solve_pair(const SA& sa, const SB& sb, double length, ContactCache
   return to_result(sol);
 }
 
-ContactResult sphere_sphere(double ra, const Vec3& ca, double rb, const Vec3& cb,
-                            ContactCache* cache) {
-  ContactResult r;
-  const Vec3 d = cb - ca;
-  const double dist = norm(d);
-  if (dist > 1e-300) {
-    r.normal = d / dist;
-  } else {
-    r.normal = (cache && cache->valid) ? cache->normal : Vec3{0.0, 0.0, 1.0};
-  }
-  r.depth = ra + rb - dist;
-  r.point_a = ca + r.normal * ra;
-  r.point_b = cb - r.normal * rb;
-  r.radius_a = ra;
-  r.radius_b = rb;
-  r.status = r.depth > 0.0 ? ContactStatus::Overlapping : ContactStatus::Separated;
-  if (cache) {
-    cache->normal = r.normal;
-    cache->valid = true;
-  }
-  return r;
-}
-
 template <class SB>
 ContactResult dispatch_a(const PolyEllipsoid& a, const Vec3& pa, const Quat& qa, const SB& sb,
                          double rb, ContactCache* cache, const ContactOptions& opt) {
@@ -213,7 +190,8 @@ ContactResult contact(const PolyEllipsoid& a, const Vec3& pa, const Quat& qa,
   const double rb = b.max_semi_axis();
   switch (b.kind()) {
     case ShapeKind::Sphere:
-      if (a.kind() == ShapeKind::Sphere) return sphere_sphere(a.max_semi_axis(), pa, rb, pb, cache);
+      if (a.kind() == ShapeKind::Sphere)
+        return sphere_sphere_contact(a.max_semi_axis(), pa, rb, pb, cache);
       return dispatch_a(a, pa, qa, PosedSphere{pb, rb}, rb, cache, opt);
     case ShapeKind::Ellipsoid:
       return dispatch_a(a, pa, qa, PosedEllipsoid(b, pb, qb), rb, cache, opt);

@@ -56,10 +56,53 @@ ContactResult contact(const PolyEllipsoid& a, const Vec3& pos_a, const Quat& qua
                       const PolyEllipsoid& b, const Vec3& pos_b, const Quat& quat_b,
                       ContactCache* cache = nullptr, const ContactOptions& options = {});
 
+/// Two spheres of radii ra, rb centred at ca, cb: the analytic contact() of two spheres
+/// (inline: the DEM sphere path calls it per pair and step). Coincident centres take the
+/// cached normal, else +z. The cache is updated when non-null.
+inline ContactResult sphere_sphere_contact(double ra, const Vec3& ca, double rb, const Vec3& cb,
+                                           ContactCache* cache = nullptr) {
+  ContactResult r;
+  const Vec3 d = cb - ca;
+  const double dist = norm(d);
+  if (dist > 1e-300) {
+    r.normal = d / dist;
+  } else {
+    r.normal = (cache && cache->valid) ? cache->normal : Vec3{0.0, 0.0, 1.0};
+  }
+  r.depth = ra + rb - dist;
+  r.point_a = ca + r.normal * ra;
+  r.point_b = cb - r.normal * rb;
+  r.radius_a = ra;
+  r.radius_b = rb;
+  r.status = r.depth > 0.0 ? ContactStatus::Overlapping : ContactStatus::Separated;
+  if (cache) {
+    cache->normal = r.normal;
+    cache->valid = true;
+  }
+  return r;
+}
+
 /// A against the half-space behind a plane: plane_normal (unit) points out of the wall into
 /// the free side. Fields as for contact(), B being the wall (radius_b = +inf).
 ContactResult wall_contact(const PolyEllipsoid& a, const Vec3& pos_a, const Quat& quat_a,
                            const Vec3& plane_point, const Vec3& plane_normal);
+
+/// A sphere of radius r centred at c against the half-space behind a plane (plane_normal unit):
+/// wall_contact() in closed form (exact radius r and lowest point c - r n, where the general
+/// path goes through the shape frame and the curvature formula).
+inline ContactResult sphere_wall_contact(double r, const Vec3& c, const Vec3& plane_point,
+                                         const Vec3& plane_normal) {
+  ContactResult out;
+  const Vec3 low = c - plane_normal * r;
+  out.depth = dot(plane_point - low, plane_normal);
+  out.normal = -plane_normal;
+  out.point_a = low;
+  out.point_b = low + plane_normal * out.depth;
+  out.radius_a = r;
+  out.radius_b = std::numeric_limits<double>::infinity();
+  out.status = out.depth > 0.0 ? ContactStatus::Overlapping : ContactStatus::Separated;
+  return out;
+}
 
 /// Euclidean signed distance from point p (shape frame) to the surface: < 0 inside.
 /// Exact for convex bodies: sd(p) = max_{|n|=1} (n . p - h(n)).

@@ -32,10 +32,14 @@ inline int default_thread_count() {
 #endif
 }
 
+/// Items per chunk of chunked_sum (a serial loop that restarts its partial sum every kSumChunk
+/// items and adds the partials in order reproduces chunked_sum bitwise).
+constexpr std::size_t kSumChunk = 2048;
+
 /// Sum of f(i, acc) over i < n; T needs T{} and +=. Chunk partials are added in order.
 template <class T, class F>
 T chunked_sum(std::size_t n, int threads, F f) {
-  constexpr std::size_t kChunk = 2048;
+  constexpr std::size_t kChunk = kSumChunk;
   const std::size_t chunks = (n + kChunk - 1) / kChunk;
   if (chunks <= 1) {
     T acc{};

@@ -83,6 +83,7 @@ DemScene::DemScene(std::vector<PolyEllipsoid> shapes, const std::vector<Vec3>& c
   centroid_local_.resize(n);
   principal_in_shape_.resize(n);
   isotropic_.resize(n);
+  sphere_.resize(n);
   blocked_.assign(n, 0);
   pos_ = centroids;
   vel_.assign(n, Vec3{});
@@ -109,6 +110,7 @@ DemScene::DemScene(std::vector<PolyEllipsoid> shapes, const std::vector<Vec3>& c
     const Vec3 moments = s.principal_moments() * material_.density;
     inv_inertia_[i] = {1.0 / moments.x, 1.0 / moments.y, 1.0 / moments.z};
     isotropic_[i] = (moments.z - moments.x) <= 1e-12 * moments.z;
+    sphere_[i] = isotropic_[i] && s.kind() == ShapeKind::Sphere;
     centroid_local_[i] = s.centroid();
     principal_in_shape_[i] = Quat::from_matrix(s.principal_axes());
     bound_[i] = s.bounding_radius();
@@ -534,11 +536,11 @@ double DemScene::max_speed() const {
 }
 
 double DemScene::unbalanced_force() const {
-  if (active_contacts_ == 0 || !(mean_contact_force_ > 0.0))
-    return std::numeric_limits<double>::infinity();
+  const double mean_force = active_contacts_ > 0 ? mean_contact_force() : 0.0;
+  if (!(mean_force > 0.0)) return std::numeric_limits<double>::infinity();
   double sum = 0.0;
   for (const Vec3& f : resultant_) sum += norm(f);
-  return sum / double(size()) / mean_contact_force_;
+  return sum / double(size()) / mean_force;
 }
 
 EnergyBudget DemScene::energy() const {

@@ -12,6 +12,7 @@
 //   4. gather          per body (parallel), in a fixed order: F = m g + sum of its contacts,
 //                      then Cundall local damping F_k -= lambda |F_k| sign(v_k)
 //   5. bookkeeping     energies by fixed-chunk sums: results do not depend on thread count.
+// With one thread, 3-5 run as one pass (contact_pass_serial) in the same summation orders.
 // Damping forces and the tangential increment use the half-step velocities v(t - dt/2) (as
 // YADE); dissipated work is booked by the trapezoid rule over the last drift, which sums to
 // the work the leap-frog kicks actually did (see contact_law.hpp).
@@ -181,14 +182,14 @@ class DemScene {
     bool certified = false;
     double cert_gap = 0.0, cert_travel = 0.0;
   };
-  struct ContactOutput {  // what gather() reads first, so it shares a cache line
+  struct ContactOutput {  // what release(), the tallies and gather() read first: 64 bytes
     bool active = false, sliding = false, not_converged = false;
     bool cold = false;    // this step's query started without a warm-start normal
     int iterations = -1;  // Newton iterations of this step's query; -1: no query
+    double depth = 0.0, elastic = 0.0, damping_work = 0.0, friction_work = 0.0;
     Vec3 force;           // on B (pairs) / on the wall (walls), N
     Vec3 torque_a, torque_b;
     Vec3 point, normal;
-    double depth = 0.0, elastic = 0.0, damping_work = 0.0, friction_work = 0.0;
   };
 
   void validate_state() const;
@@ -198,7 +199,10 @@ class DemScene {
   void compute_forces(double dt_advance);
   void pair_contact(std::size_t p, double dt_advance);
   void wall_contacts(std::size_t i, double dt_advance);
+  struct Tally;  // sums of one contact pass (scene_forces.cpp)
   void gather(double dt_advance);
+  void finish_body(std::size_t i, Vec3 force, Vec3 torque, double dt_advance);
+  void contact_pass_serial(double dt_advance, Tally& sum, double& local);
   void release(PairState& state, ContactOutput& out, double dt_advance) const;
   bool check_blow_up();
   void reset_history_of_moved(const std::vector<unsigned char>& moved);
@@ -206,6 +210,7 @@ class DemScene {
   void build_body_index();
   void change_dt(double dt);
   double contact_stability_dt(std::string* culprit) const;
+  double mean_contact_force() const;
   bool check_guards();
   void reset_energy_reference();
   static void put_pair_state(SnapshotWriter& w, const PairState& s);
@@ -227,6 +232,7 @@ class DemScene {
   std::vector<Vec3> inv_inertia_, centroid_local_;
   std::vector<Quat> principal_in_shape_;  // principal -> shape
   std::vector<unsigned char> isotropic_, blocked_;
+  std::vector<unsigned char> sphere_;  // sphere shape: analytic contacts (bound_ is its radius)
 
   // State: x, q at t; v, L at t - dt/2 (after a step: t + dt, t + dt/2).
   std::vector<Vec3> pos_, vel_, ang_mom_;
@@ -257,7 +263,6 @@ class DemScene {
   long iteration_ = 0;
   EnergyBudget dissipated_;  // only the dissipated_* fields are used
   double elastic_ = 0.0;
-  double mean_contact_force_ = 0.0;
   double energy_reference_ = 0.0, energy_scale_ = 0.0;  // runaway-energy check, J
   std::size_t active_contacts_ = 0;
   StopReason stop_reason_ = StopReason::None;

@@ -9,10 +9,8 @@
 
 namespace polyell {
 
-namespace {
-
-struct Tally {
-  double elastic = 0.0, damping = 0.0, friction = 0.0, force = 0.0;
+struct DemScene::Tally {
+  double elastic = 0.0, damping = 0.0, friction = 0.0;
   long active = 0, not_converged = 0, queries = 0, iterations = 0, cold = 0;
   Tally& operator+=(const Tally& o) {
     cold += o.cold;
@@ -21,12 +19,13 @@ struct Tally {
     elastic += o.elastic;
     damping += o.damping;
     friction += o.friction;
-    force += o.force;
     active += o.active;
     not_converged += o.not_converged;
     return *this;
   }
 };
+
+namespace {
 
 inline double effective_radius(double ra, double rb, double floor) {
   const double r = std::isinf(rb) ? ra : (ra * rb) / (ra + rb);
@@ -58,8 +57,7 @@ void DemScene::pair_contact(std::size_t p, double dt_advance) {
   const double reach = bound_[i] + bound_[j];
   const Vec3 centre_line = origin_[j] - origin_[i];
   if (norm2(centre_line) >= reach * reach) return release(st, o, dt_advance);
-  const bool spheres = isotropic_[i] && isotropic_[j] && shape_[i].kind() == ShapeKind::Sphere &&
-                       shape_[j].kind() == ShapeKind::Sphere;
+  const bool spheres = sphere_[i] && sphere_[j];
   const double travel = travel_[i] + travel_[j];
   if (!st.active && st.cache.valid && !spheres) {
     // Certificate of separation: any n with h_A(n) + h_B(-n) < 0 separates the pair; the last
@@ -80,8 +78,10 @@ void DemScene::pair_contact(std::size_t p, double dt_advance) {
   }
   st.certified = false;
   const bool cold = !st.cache.valid;
-  const ContactResult r = contact(shape_[i], origin_[i], q_shape_[i], shape_[j], origin_[j],
-                                  q_shape_[j], &st.cache, contact_options_);
+  const ContactResult r =
+      spheres ? sphere_sphere_contact(bound_[i], origin_[i], bound_[j], origin_[j], &st.cache)
+              : contact(shape_[i], origin_[i], q_shape_[i], shape_[j], origin_[j], q_shape_[j],
+                        &st.cache, contact_options_);
   if (!(r.depth > 0.0)) {
     release(st, o, dt_advance);
     o.not_converged = r.status == ContactStatus::NotConverged;
@@ -137,7 +137,9 @@ void DemScene::wall_contacts(std::size_t i, double dt_advance) {
       release(st, o, dt_advance);
       continue;
     }
-    const ContactResult r = wall_contact(shape_[i], origin_[i], q_shape_[i], wall.point, wall.normal);
+    const ContactResult r =
+        sphere_[i] ? sphere_wall_contact(bound_[i], origin_[i], wall.point, wall.normal)
+                   : wall_contact(shape_[i], origin_[i], q_shape_[i], wall.point, wall.normal);
     if (!(r.depth > 0.0)) {
       release(st, o, dt_advance);
       continue;
@@ -171,10 +173,35 @@ void DemScene::wall_contacts(std::size_t i, double dt_advance) {
   }
 }
 
+void DemScene::finish_body(std::size_t i, Vec3 f, Vec3 t, double dt_advance) {
+  resultant_[i] = f;
+  if (blocked_[i]) t = Vec3{};
+  const double lambda = material_.local_damping;
+  if (lambda > 0.0) {
+    // Cundall: F_k -= lambda |F_k| sign(v_k); work booked by the trapezoid over the drift.
+    Vec3 fl, tl;
+    for (int c = 0; c < 3; ++c) {
+      fl[c] = -lambda * std::fabs(f[c]) * sign(vel_[i][c]);
+      tl[c] = -lambda * std::fabs(t[c]) * sign(omega_half_[i][c]);
+    }
+    local_work_[i] = dt_advance > 0.0
+                         ? -0.5 * dt_advance * (dot(local_force_[i] + fl, vel_[i]) +
+                                                dot(local_torque_[i] + tl, omega_half_[i]))
+                         : 0.0;
+    local_force_[i] = fl;
+    local_torque_[i] = tl;
+    f += fl;
+    t += tl;
+  } else {
+    local_work_[i] = 0.0;
+  }
+  force_[i] = f;
+  torque_[i] = t;
+}
+
 void DemScene::gather(double dt_advance) {
   const long n = static_cast<long>(size());
   const std::size_t nw = container_.walls.size();
-  const double lambda = material_.local_damping;
   POLYELL_PARALLEL_FOR(threads_)
   for (long i = 0; i < n; ++i) {
     Vec3 f = options_.gravity * mass_[i], t;
@@ -196,64 +223,113 @@ void DemScene::gather(double dt_advance) {
       f -= o.force;
       t += o.torque_a;
     }
-    resultant_[i] = f;
-    if (blocked_[i]) t = Vec3{};
-    if (lambda > 0.0) {
-      // Cundall: F_k -= lambda |F_k| sign(v_k); work booked by the trapezoid over the drift.
-      Vec3 fl, tl;
-      for (int c = 0; c < 3; ++c) {
-        fl[c] = -lambda * std::fabs(f[c]) * sign(vel_[i][c]);
-        tl[c] = -lambda * std::fabs(t[c]) * sign(omega_half_[i][c]);
-      }
-      local_work_[i] = dt_advance > 0.0 ? -0.5 * dt_advance * (dot(local_force_[i] + fl, vel_[i]) +
-                                                              dot(local_torque_[i] + tl, omega_half_[i]))
-                                        : 0.0;
-      local_force_[i] = fl;
-      local_torque_[i] = tl;
-      f += fl;
-      t += tl;
-    } else {
-      local_work_[i] = 0.0;
-    }
-    force_[i] = f;
-    torque_[i] = t;
+    finish_body(std::size_t(i), f, t, dt_advance);
   }
 }
 
-void DemScene::compute_forces(double dt_advance) {
-  const long np = static_cast<long>(pairs_.size());
-  const long n = static_cast<long>(size());
-  POLYELL_PARALLEL_FOR_DYNAMIC(threads_)
-  for (long p = 0; p < np; ++p) pair_contact(std::size_t(p), dt_advance);
-  if (!container_.walls.empty()) {
-    POLYELL_PARALLEL_FOR(threads_)
-    for (long i = 0; i < n; ++i) wall_contacts(std::size_t(i), dt_advance);
-  }
-  gather(dt_advance);
+namespace {
 
-  auto tally = [](const ContactOutput& o, Tally& t) {
-    t.damping += o.damping_work;
-    t.friction += o.friction_work;
-    t.not_converged += o.not_converged;
-    if (o.iterations >= 0) {
-      ++t.queries;
-      t.iterations += o.iterations;
-      t.cold += o.cold;
+template <class Output, class Tally>
+void tally(const Output& o, Tally& t) {
+  t.damping += o.damping_work;
+  t.friction += o.friction_work;
+  t.not_converged += o.not_converged;
+  if (o.iterations >= 0) {
+    ++t.queries;
+    t.iterations += o.iterations;
+    t.cold += o.cold;
+  }
+  if (!o.active) return;
+  t.elastic += o.elastic;
+  ++t.active;
+}
+
+// Partial sums restarted every kSumChunk items and added in order: chunked_sum's result.
+template <class T>
+struct ChunkedTotal {
+  T total{}, part{};
+  void next(std::size_t item) {
+    if (item % kSumChunk == 0 && item > 0) flush();
+  }
+  void flush() {
+    total += part;
+    part = T{};
+  }
+};
+
+}  // namespace
+
+void DemScene::contact_pass_serial(double dt_advance, Tally& sum, double& local) {
+  // One pass over the pairs, then one over the bodies, reading each contact output once while
+  // it is in cache. A body's force is summed in gather()'s order (gravity, its pairs in pair
+  // order, its walls) and the tallies in chunked_sum's chunks: bitwise the parallel result.
+  const std::size_t n = size(), np = pairs_.size(), nw = container_.walls.size();
+  for (std::size_t i = 0; i < n; ++i) {
+    resultant_[i] = options_.gravity * mass_[i];
+    torque_[i] = Vec3{};
+  }
+  ChunkedTotal<Tally> pairs;
+  for (std::size_t p = 0; p < np; ++p) {
+    pair_contact(p, dt_advance);
+    const ContactOutput& o = pair_out_[p];
+    pairs.next(p);
+    tally(o, pairs.part);
+    if (!o.active) continue;
+    const std::uint32_t i = pairs_[p].i, j = pairs_[p].j;
+    resultant_[i] -= o.force;
+    torque_[i] += o.torque_a;
+    resultant_[j] += o.force;
+    torque_[j] += o.torque_b;
+  }
+  pairs.flush();
+  ChunkedTotal<Tally> walls;
+  ChunkedTotal<double> work;
+  for (std::size_t i = 0; i < n; ++i) {
+    Vec3 f = resultant_[i], t = torque_[i];
+    if (nw > 0) wall_contacts(i, dt_advance);
+    for (std::size_t w = 0; w < nw; ++w) {
+      const ContactOutput& o = wall_out_[i * nw + w];
+      walls.next(i * nw + w);
+      tally(o, walls.part);
+      if (!o.active) continue;
+      f -= o.force;
+      t += o.torque_a;
     }
-    if (!o.active) return;
-    t.elastic += o.elastic;
-    t.force += norm(o.force);
-    ++t.active;
-  };
-  Tally sum = chunked_sum<Tally>(pair_out_.size(), threads_,
-                                 [&](std::size_t p, Tally& t) { tally(pair_out_[p], t); });
-  sum += chunked_sum<Tally>(wall_out_.size(), threads_,
-                            [&](std::size_t k, Tally& t) { tally(wall_out_[k], t); });
-  const double local = chunked_sum<double>(size(), threads_,
-                                           [&](std::size_t i, double& t) { t += local_work_[i]; });
+    finish_body(i, f, t, dt_advance);
+    work.next(i);
+    work.part += local_work_[i];
+  }
+  walls.flush();
+  work.flush();
+  sum = pairs.total;
+  sum += walls.total;
+  local = work.total;
+}
+
+void DemScene::compute_forces(double dt_advance) {
+  Tally sum;
+  double local = 0.0;
+  if (threads_ == 1) {
+    contact_pass_serial(dt_advance, sum, local);
+  } else {
+    const long np = static_cast<long>(pairs_.size());
+    const long n = static_cast<long>(size());
+    POLYELL_PARALLEL_FOR_DYNAMIC(threads_)
+    for (long p = 0; p < np; ++p) pair_contact(std::size_t(p), dt_advance);
+    if (!container_.walls.empty()) {
+      POLYELL_PARALLEL_FOR(threads_)
+      for (long i = 0; i < n; ++i) wall_contacts(std::size_t(i), dt_advance);
+    }
+    gather(dt_advance);
+    sum = chunked_sum<Tally>(pair_out_.size(), threads_,
+                             [&](std::size_t p, Tally& t) { tally(pair_out_[p], t); });
+    sum += chunked_sum<Tally>(wall_out_.size(), threads_,
+                              [&](std::size_t k, Tally& t) { tally(wall_out_[k], t); });
+    local = chunked_sum<double>(size(), threads_,
+                                [&](std::size_t i, double& t) { t += local_work_[i]; });
+  }
   elastic_ = sum.elastic;
   active_contacts_ = std::size_t(sum.active);
-  mean_contact_force_ = sum.active > 0 ? sum.force / double(sum.active) : 0.0;
   if (dt_advance > 0.0) {
     dissipated_.dissipated_damping += sum.damping;
     dissipated_.dissipated_friction += sum.friction;
@@ -263,6 +339,19 @@ void DemScene::compute_forces(double dt_advance) {
     stats_.newton_iterations += sum.iterations;
     stats_.cold_queries += sum.cold;
   }
+}
+
+double DemScene::mean_contact_force() const {
+  // Only the rest check asks for it (every check_every steps), so it is summed here rather than
+  // in every contact pass; fixed chunks, pairs then walls: independent of the thread count.
+  const auto add = [](const ContactOutput& o, double& t) {
+    if (o.active) t += norm(o.force);
+  };
+  double sum = chunked_sum<double>(pair_out_.size(), threads_,
+                                   [&](std::size_t p, double& t) { add(pair_out_[p], t); });
+  sum += chunked_sum<double>(wall_out_.size(), threads_,
+                             [&](std::size_t k, double& t) { add(wall_out_[k], t); });
+  return active_contacts_ > 0 ? sum / double(active_contacts_) : 0.0;
 }
 
 }  // namespace polyell

@@ -146,7 +146,7 @@ std::string DemScene::save_state() const {
 
   w.section("bookkeeping");
   for (double v : {dissipated_.dissipated_damping, dissipated_.dissipated_friction,
-                   dissipated_.dissipated_local, elastic_, mean_contact_force_, energy_reference_,
+                   dissipated_.dissipated_local, elastic_, mean_contact_force(), energy_reference_,
                    energy_scale_, stability_dt_})
     w.put(v);
   w.put(static_cast<std::uint64_t>(active_contacts_));
@@ -240,7 +240,7 @@ void DemScene::load_state(const std::string& snapshot) {
   dissipated.dissipated_friction = r.get_double();
   dissipated.dissipated_local = r.get_double();
   const double elastic = r.get_double();
-  const double mean_contact_force = r.get_double();
+  r.get_double();  // mean contact force: recomputed from the contact outputs when asked
   const double energy_reference = r.get_double();
   const double energy_scale = r.get_double();
   const double stability_dt = r.get_double();
@@ -286,7 +286,6 @@ void DemScene::load_state(const std::string& snapshot) {
   need_rebuild_ = need_rebuild;
   dissipated_ = dissipated;
   elastic_ = elastic;
-  mean_contact_force_ = mean_contact_force;
   energy_reference_ = energy_reference;
   energy_scale_ = energy_scale;
   stability_dt_ = stability_dt;

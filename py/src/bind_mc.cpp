@@ -199,13 +199,13 @@ for a seed, independent of the thread count.)doc")
                              "neighbour-list (candidate pair) rebuilds so far")
       .def_property_readonly("converged", &MonteCarloPacking::converged)
       .def(
-          "save_state", [](const MonteCarloPacking& m) { return pyb::bytes(m.save_state()); },
+          "save_state", [](const MonteCarloPacking& e) { return pyb::bytes(e.save_state()); },
           "The relaxation's state (poses, box, candidate pairs and warm starts, growth "
           "controller, histories) as bytes: load_state() on an engine built from the same "
           "semi-axes and options continues bitwise as this one would (same thread count).")
       .def(
           "load_state",
-          [](MonteCarloPacking& m, const pyb::bytes& b) { m.load_state(std::string(b)); },
+          [](MonteCarloPacking& e, const pyb::bytes& b) { e.load_state(std::string(b)); },
           pyb::arg("state"),
           "Restore save_state()'s bytes; ValueError naming the mismatch (a semi-axis, an "
           "option) or the damage (truncated or corrupted).")
