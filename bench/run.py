@@ -16,12 +16,15 @@ the run goes on):
             and normal error against polyell's exact kernel on the same pairs, and cost per
             particle-step against YADE spheres and polyell (bench/peers/yade_shapes.py)
   mc_dem    Monte Carlo vs DEM deposition, wall time to a packing, per shape
-  scaling   cost per particle-step from 1e3 to 3e4 (--full: 1e5) particles on a dense start
-            (the MC packing in a hard-wall cube, then DEM steps), memory per particle, OpenMP
+  scaling   cost per particle-step from 1e3 to 3e4 (--full: 1e5) particles in a bed (the MC
+            packing in a hard-wall cube, settled under gravity until its contact count stops
+            growing, then timed), memory per particle, OpenMP
             speed-up on 2 threads and whether 1- and 2-thread runs are identical
   knobs     speed-accuracy: DEM dt safety factor, kernel tolerance, Verlet margin, MC tolerance
             and growth schedule; the extremes (aspect ratio 10, size ratio 12.5, E = 1e10 Pa at
             r = 0.2 m)
+  rolling   rolling resistance mu_r = 0, 0.05, 0.1 on the shapes section's deposits: steps and
+            seconds to rest (or the step cap), packing fraction
 Outputs: OUT/results.json, OUT/*.png, OUT/summary.md. Default run: about 20 minutes.
 """
 from __future__ import annotations
@@ -253,14 +256,29 @@ def section_mc_dem(ctx):
 
 
 def dense_start(shape, n, seed):
-    """A dense, contact-rich start for cost measurements: the MC packing in a hard-wall cube
-    (overlaps < 1e-4), handed to the DEM as particles in an open-top box of the same floor."""
+    """A dense start for cost measurements: the MC packing in a hard-wall cube (overlaps
+    < 1e-4), handed to the DEM as particles in an open-top box of the same floor."""
     semi = polyell.assembly(shape, n, seed=seed)
     mc = _core.MonteCarloPacking(semi, seed=seed, boundary="walls", threads=2)
     if not mc.run(max_steps=20_000):
         raise RuntimeError(f"MC start for {shape} n={n} did not converge")
     lo = np.asarray(mc.box_lo, float)
     return semi, mc.positions, mc.orientations, lo, lo + np.asarray(mc.box_size, float)
+
+
+def settle(scene, chunk=250, growth=0.05, max_steps=10_000) -> int:
+    """Step a dense start under gravity until it is a bed: until the number of contacts grows
+    by less than `growth` over `chunk` steps (the MC packing's gaps have closed). Returns the
+    steps taken."""
+    steps, before = 0, 0
+    while steps < max_steps:
+        scene.step(chunk)
+        steps += chunk
+        now = len(scene.contacts()["i"])
+        if now > 0 and now < (1.0 + growth) * before:
+            break
+        before = now
+    return steps
 
 
 def section_scaling(ctx):
@@ -271,18 +289,19 @@ def section_scaling(ctx):
             semi, x, q, lo, hi = dense_start(shape, n, ctx.seed)
             before = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
             scene = _core.DemScene(semi, x, q, mat, _core.Container(lo, hi), threads=1)
-            scene.step(ctx.scaling_warmup)
+            warmup = settle(scene)
             _, wall = timed(scene.step, ctx.scaling_steps)
             after = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
             n_contacts = len(scene.contacts()["i"])
-            row = {"shape": shape, "n": n, "threads": 1, "contacts_per_particle": n_contacts / n,
+            row = {"shape": shape, "n": n, "threads": 1, "settling_steps": warmup,
+                   "contacts_per_particle": n_contacts / n,
                    "us_per_particle_step": 1e6 * wall / (ctx.scaling_steps * n),
                    "peak_rss_growth_bytes_per_particle": max(after - before, 0) * 1024 / n}
             if n == ctx.scaling_sizes[min(1, len(ctx.scaling_sizes) - 1)]:
                 runs = []
                 for _ in range(2):
                     s2 = _core.DemScene(semi, x, q, mat, _core.Container(lo, hi), threads=2)
-                    s2.step(ctx.scaling_warmup)
+                    s2.step(warmup)
                     _, wall2 = timed(s2.step, ctx.scaling_steps)
                     runs.append((wall2, s2.positions.copy()))
                 row["openmp_speedup_2_threads"] = wall / min(w for w, _ in runs)
@@ -404,6 +423,37 @@ def section_knobs(ctx):
     return rows
 
 
+ROLLING_FRICTION = (0.0, 0.05, 0.1)  # mu_r of the rolling section (0: off, the default)
+
+
+def rolling_row(shape, n, seed, rolling_friction, max_steps):
+    """One deposit of the shapes section's setup with Material(rolling_friction=mu_r)."""
+    semi = polyell.assembly(shape, n, seed=seed)
+    mat = _core.Material(rolling_friction=rolling_friction)
+    scene, _, reason, wall = deposit(semi, seed, mat, container_width(semi), threads=1,
+                                     max_steps=max_steps)
+    lo, hi = container_bounds(scene)
+    e = scene.energy()
+    return {"shape": shape, "n": n, "rolling_friction": rolling_friction, "steps": scene.iteration,
+            "wall_seconds": wall, "stop_reason": reason,
+            "packing_fraction": interior_phi((semi, scene.positions, scene.orientations), lo, hi),
+            "max_speed": scene.max_speed(), "unbalanced_force": scene.unbalanced_force(),
+            "relative_energy_drift": abs(e["total"] - INITIAL_ENERGY[id(scene)]) / abs(INITIAL_ENERGY[id(scene)])}
+
+
+def section_rolling(ctx):
+    """Rolling resistance mu_r (Material.rolling_friction) on the shapes section's deposits:
+    steps and seconds to rest (or the cap), packing fraction."""
+    rows = []
+    for shape in SHAPES:
+        for mu_r in ROLLING_FRICTION:
+            try:
+                rows.append(rolling_row(shape, ctx.n_shapes, ctx.seed, mu_r, ctx.dem_cap))
+            except Exception as ex:  # noqa: BLE001
+                rows.append({"shape": shape, "rolling_friction": mu_r, "error": str(ex)[-400:]})
+    return rows
+
+
 SECTIONS = {
     "kernel": section_kernel,
     "peers": section_peers,
@@ -411,6 +461,7 @@ SECTIONS = {
     "mc_dem": section_mc_dem,
     "scaling": section_scaling,
     "knobs": section_knobs,
+    "rolling": section_rolling,
 }
 
 
@@ -623,7 +674,6 @@ class Context:
         self.dem_cap = 60_000 if quick else 150_000
         self.mc_cap = 20_000
         self.scaling_sizes = [1000, 10_000] if quick else ([1000, 10_000, 100_000] if full else [1000, 10_000, 30_000])
-        self.scaling_warmup = 20 if quick else 50
         self.scaling_steps = 50 if quick else 200
         self.peer_timeout = 600 if quick else 3600
 

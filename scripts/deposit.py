@@ -32,6 +32,8 @@ POISSON = 0.25             # -
 FRICTION = 0.5             # Coulomb coefficient (-)
 RESTITUTION = 0.5          # normal coefficient of restitution (-)
 LOCAL_DAMPING = 0.0        # Cundall local damping fraction (-); yade LevelSet route: 0.3 if unset
+ROLLING_FRICTION = 0.0     # rolling resistance mu_r (-): torque cap mu_r R_r F_n; 0: off
+ROLLING_DAMPING = 0.3      # rolling dashpot, fraction of critical (-); only with mu_r > 0
 GRAVITY = 9.81             # m/s^2, along -z
 UNBALANCED_FORCE = 1e-2    # rest when YADE's unbalanced-force ratio is below this (-)
 MAX_SPEED = None           # rest speed, m/s; None: 1e-2 sqrt(g <d>)
@@ -70,6 +72,11 @@ def options(argv):
                    default=RESTITUTION, help="normal coefficient of restitution (-)")
     p.add_argument("--local-damping", type=checked(float, lambda v: 0 <= v < 1, "in [0, 1)"),
                    default=LOCAL_DAMPING, help="Cundall local damping fraction (-)")
+    p.add_argument("--rolling-friction", type=non_negative(float), default=ROLLING_FRICTION,
+                   help="rolling resistance coefficient mu_r (-): elastic-plastic rolling torque "
+                        "capped at mu_r R_r F_n (Ai et al. 2011, type C); 0: off (polyell engine)")
+    p.add_argument("--rolling-damping", type=non_negative(float), default=ROLLING_DAMPING,
+                   help="rolling dashpot as a fraction of critical (-), with --rolling-friction > 0")
     p.add_argument("--gravity", type=positive(float), default=GRAVITY, help="gravity along -z (m/s^2)")
     p.add_argument("--container-width", type=positive(float), default=None,
                    help="side of the square container (m); default from n and sizes")
@@ -99,6 +106,8 @@ def options(argv):
     args = p.parse_args(argv)
     if args.engine == "yade" and (args.resume or args.checkpoint_every):
         p.error("--resume and --checkpoint-every need --engine polyell")
+    if args.engine == "yade" and args.rolling_friction > 0:
+        p.error("--rolling-friction needs --engine polyell")
     if args.from_dir and args.resume:
         p.error("--from and --resume exclude each other")
     return parse_args_resuming(p, argv)
@@ -216,7 +225,8 @@ def main(argv):
 
     if args.engine == "polyell":
         drv = pe.dem(a, pos, ori, container=container, velocities=vel, angular_velocities=ang,
-                     local_damping=args.local_damping, substeps=args.substeps,
+                     local_damping=args.local_damping, rolling_friction=args.rolling_friction,
+                     rolling_damping=args.rolling_damping, substeps=args.substeps,
                      sync_period=args.sync_period, max_speed=args.max_speed,
                      unbalanced_force=args.unbalanced_force,
                      max_steps=max(1, args.max_steps - steps_before), quiet=args.quiet,

@@ -90,6 +90,24 @@ double MindlinTangential::stiffness(double overlap, double effective_radius) con
   return 8.0 * effective_shear * std::sqrt(effective_radius * overlap);
 }
 
+double RollingResistance::stiffness(double normal_stiffness, double rolling_radius) const {
+  return 2.25 * friction * friction * rolling_radius * rolling_radius * normal_stiffness;
+}
+
+double RollingResistance::coefficient(double rolling_inertia, double stiffness) const {
+  return 2.0 * damping * std::sqrt(rolling_inertia * stiffness);
+}
+
+double RollingResistance::radius(double arm_a, double arm_b) {
+  return std::isinf(arm_b) ? arm_a : arm_a * arm_b / (arm_a + arm_b);
+}
+
+double RollingResistance::inertia(double mass_a, double arm_a, double mass_b, double arm_b) {
+  const double inv = 1.0 / (1.4 * mass_a * arm_a * arm_a) +
+                     (std::isinf(mass_b) ? 0.0 : 1.0 / (1.4 * mass_b * arm_b * arm_b));
+  return 1.0 / inv;
+}
+
 ContactLaw::ContactLaw(const Material& material)
     : normal_{0.0}, damping_{0.0}, tangential_{0.0, 0.0} {
   material.validate();
@@ -97,6 +115,8 @@ ContactLaw::ContactLaw(const Material& material)
   damping_.zeta = material.resolved_damping_ratio();
   tangential_.effective_shear = material.effective_shear();
   tangential_.friction = material.friction;
+  rolling_.friction = material.rolling_friction;
+  rolling_.damping = material.rolling_damping;
   tangential_ratio_ = 4.0 * tangential_.effective_shear / normal_.effective_young;
 }
 
@@ -159,6 +179,50 @@ void ContactLaw::evaluate(const ContactKinematics& k, double dt, ContactHistory&
   hist.stiffness = kt;
   hist.energy = et;
   hist.damping_force = fd;
+  if (rolling_.enabled()) {
+    evaluate_rolling(k, dt, fe, kn, hist, out);
+  } else {
+    out.torque = Vec3{};
+  }
+}
+
+void ContactLaw::evaluate_rolling(const ContactKinematics& k, double dt, double fe, double kn,
+                                  ContactHistory& hist, ContactForces& out) const {
+  // 4. Rolling: elastic-plastic spring on the carried rolling angle, dashpot below the cap.
+  //    kr > 0 here: R_r > 0 and the overlap is > 0.
+  const Vec3& n = k.normal;
+  const double kr = rolling_.stiffness(kn, k.rolling_radius);
+  const Vec3 omega_r = k.angular_velocity - n * dot(n, k.angular_velocity);
+  const Vec3 theta_old = hist.rolling_angle;
+  Vec3 theta = carry(theta_old, n, k.spin * dt) + omega_r * dt;
+  Vec3 ms = theta * (-kr);
+  Vec3 md = omega_r * (-rolling_.coefficient(k.rolling_inertia, kr));
+  // The cap bounds the whole couple: a grain rolling onto a contact would otherwise get the
+  // dashpot's c_r |omega_r|, many times mu_r R_r F_e, before its spring has loaded.
+  const double cap = rolling_.friction * k.rolling_radius * fe;
+  const Vec3 trial = ms + md;
+  const double trial2 = norm2(trial);
+  if (trial2 > cap * cap) {
+    ms = trial * (cap / std::sqrt(trial2));
+    md = Vec3{};
+    theta = ms * (-1.0 / kr);
+  }
+  const double er = 0.5 * kr * norm2(theta);
+  out.torque = ms + md;
+  out.elastic_energy += er;
+  if (dt > 0.0) {
+    // Work taken from the bodies over the step: the couple applied at the last step and this
+    // one against the relative rotation omega_rel dt of the drift between them (exact for
+    // the leap-frog kicks of a pure couple).
+    const Vec3 turn = k.angular_velocity * dt;
+    const Vec3 ms_old = theta_old * (-hist.rolling_stiffness);
+    out.friction_work += -0.5 * dot(ms_old + ms, turn) - (er - hist.rolling_energy);
+    out.damping_work += -0.5 * dot(hist.rolling_damping_torque + md, turn);
+  }
+  hist.rolling_angle = theta;
+  hist.rolling_stiffness = kr;
+  hist.rolling_energy = er;
+  hist.rolling_damping_torque = md;
 }
 
 }  // namespace polyell

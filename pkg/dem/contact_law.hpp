@@ -1,6 +1,7 @@
 // SPDX-License-Identifier: MIT
-// Hertz-Mindlin contact law with viscous damping and a Coulomb cap, composed of three
-// sub-models evaluated in this fixed order (LAMMPS GRANULAR / MercuryDPM style):
+// Hertz-Mindlin contact law with viscous damping, a Coulomb cap and optional rolling
+// resistance, composed of sub-models evaluated in this fixed order (LAMMPS GRANULAR /
+// MercuryDPM style):
 //   1. normal      Hertz (1882):  F_e = 4/3 E* sqrt(R*) d^(3/2),  k_n = dF_e/dd = 2 E* sqrt(R* d),
 //                  stored energy 8/15 E* sqrt(R*) d^(5/2) = 2/5 F_e d;  R* = R_a R_b / (R_a + R_b)
 //                  from the Gaussian radii of curvature at the two contact points.
@@ -20,10 +21,22 @@
 //                  projected on the new tangent plane, rotated by the pair's mean spin about n,
 //                  length kept), spring force F_s = -k_t xi, Coulomb cap |F_t| <= mu F_e; on
 //                  slip xi is reset to -F_t / k_t.
+//   4. rolling     optional (mu_r > 0; off by default): elastic-plastic spring-dashpot torque,
+//                  "type C" of Ai, Chen, Rotter & Ooi, Powder Technol. 206 (2011) 269 (after
+//                  Iwashita & Oda, J. Eng. Mech. 124 (1998) 285). Relative rolling angle
+//                  theta_r += omega_r dt, omega_r the tangential part of omega_B - omega_A
+//                  (carried like xi); k_r = 2.25 mu_r^2 R_r^2 k_n; spring M_s = -k_r theta_r,
+//                  dashpot M_d = -2 eta_r sqrt(I_r k_r) omega_r. Cap |M_s + M_d| <= mu_r R_r F_e
+//                  on the whole couple (as LAMMPS `rolling sds`): beyond it the couple is the cap
+//                  along M_s + M_d, all of it plastic (dashpot off, Ai's f = 0), theta_r reset to
+//                  -M / k_r. The couple acts on B, minus it on A. It damps the rocking and rolling modes of convex grains
+//                  on a floor or in a pit, which rolling without slip otherwise leaves undamped.
+//                  R_r (rolling radius) and I_r (rolling inertia) come from the scene.
 // Energy: with leap-frog kicks F_k, the work done on the bodies sums exactly to
 // sum_k v_(k+1/2) . (F_k + F_(k+1))/2 dt, so each step books the trapezoid of the force over
 // the last drift: damping work -(F_d,old + F_d)/2 . dx_n; friction dissipation is the spring's
-// trapezoid work minus the change of its stored energy 1/2 k_t |xi|^2.
+// trapezoid work minus the change of its stored energy 1/2 k_t |xi|^2. The rolling couple is
+// booked the same way against omega_r dt: its dashpot as damping, its plastic part as friction.
 #pragma once
 
 #include "dem/material.hpp"
@@ -55,12 +68,35 @@ struct MindlinTangential {
   double stiffness(double overlap, double effective_radius) const;
 };
 
+struct RollingResistance {
+  double friction = 0.0;  // mu_r, >= 0; 0: the sub-model is off
+  double damping = 0.0;   // eta_r, fraction of critical, >= 0
+  bool enabled() const { return friction > 0.0; }
+  /// k_r = 2.25 mu_r^2 R_r^2 k_n, N m/rad.
+  double stiffness(double normal_stiffness, double rolling_radius) const;
+  /// Dashpot coefficient 2 eta_r sqrt(I_r k_r), N m s/rad.
+  double coefficient(double rolling_inertia, double stiffness) const;
+  /// R_r = l_A l_B / (l_A + l_B) from the lever arms (centroid -> contact point), m; a wall
+  /// (l_B = inf) gives l_A.
+  static double radius(double arm_a, double arm_b);
+  /// I_r = 1 / (1 / (1.4 m_A l_A^2) + 1 / (1.4 m_B l_B^2)), kg m^2 (1.4 m l^2: a sphere's
+  /// moment about its contact point, Ai et al. 2011); a wall (m_B = inf) drops its term.
+  static double inertia(double mass_a, double arm_a, double mass_b, double arm_b);
+};
+
 /// What a persistent contact remembers between steps.
 struct ContactHistory {
   Vec3 xi;                     // tangential spring displacement, world, m (B relative to A)
   double stiffness = 0.0;      // k_t at the last evaluation (spring force on B: -k_t xi), N/m
   double energy = 0.0;         // 1/2 k_t |xi|^2 stored at the last evaluation, J
   double damping_force = 0.0;  // normal damping force at the last evaluation, N
+  // Rolling resistance (zero while it is off):
+  Vec3 rolling_angle;                  // theta_r, world, rad (spring torque on B: -k_r theta_r)
+  double rolling_stiffness = 0.0;      // k_r at the last evaluation, N m/rad
+  double rolling_energy = 0.0;         // 1/2 k_r |theta_r|^2 at the last evaluation, J
+  Vec3 rolling_damping_torque;         // dashpot torque on B at the last evaluation, N m
+  /// Energy held by the springs (tangential + rolling), lost to friction when the contact opens.
+  double stored_energy() const { return energy + rolling_energy; }
 };
 
 /// Kinematics of one contact at the evaluation time.
@@ -73,10 +109,15 @@ struct ContactKinematics {
                             // (leap-frog), m/s: drives the damping force
   Vec3 displacement;        // relative displacement of the contact point since the last step, m
   double spin;              // mean angular velocity of the pair about the normal, rad/s
+  // Read by the rolling sub-model only:
+  Vec3 angular_velocity;         // omega_B - omega_A at t - dt/2, world, rad/s
+  double rolling_radius = 0.0;   // R_r, m
+  double rolling_inertia = 0.0;  // I_r, kg m^2
 };
 
 struct ContactForces {
   Vec3 force;                    // total force on B (on A: minus this), world, N
+  Vec3 torque;                   // rolling couple on B (on A: minus this), world, N m
   double normal_elastic = 0.0;   // F_e, N
   double elastic_energy = 0.0;   // stored normal + tangential energy, J
   double damping_work = 0.0;     // energy dissipated by viscous damping in this step, J
@@ -96,11 +137,16 @@ class ContactLaw {
   const HertzNormal& normal() const { return normal_; }
   const ViscousDamping& damping() const { return damping_; }
   const MindlinTangential& tangential() const { return tangential_; }
+  const RollingResistance& rolling() const { return rolling_; }
 
  private:
+  void evaluate_rolling(const ContactKinematics& kinematics, double dt, double elastic_force,
+                        double normal_stiffness, ContactHistory& history, ContactForces& out) const;
+
   HertzNormal normal_;
   ViscousDamping damping_;
   MindlinTangential tangential_;
+  RollingResistance rolling_;
   double tangential_ratio_ = 0.0;  // k_t / k_n = 4 G* / E*
 };
 

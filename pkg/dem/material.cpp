@@ -31,6 +31,10 @@ void Material::validate() const {
     reject("restitution", restitution, "in (0, 1]");
   if (!std::isfinite(local_damping) || local_damping < 0.0 || local_damping >= 1.0)
     reject("local_damping", local_damping, "in [0, 1)");
+  if (!std::isfinite(rolling_friction) || rolling_friction < 0.0)
+    reject("rolling_friction", rolling_friction, "finite and >= 0");
+  if (!std::isfinite(rolling_damping) || rolling_damping < 0.0)
+    reject("rolling_damping", rolling_damping, "finite and >= 0");
   if (std::isnan(damping_ratio) || std::isinf(damping_ratio))
     reject("damping_ratio", damping_ratio, "finite (>= 0, or < 0 to derive it from restitution)");
 }
@@ -49,6 +53,8 @@ std::string Material::repr() const {
     << ", friction=" << friction << ", restitution=" << restitution
     << ", local_damping=" << local_damping;
   if (damping_ratio >= 0.0) o << ", damping_ratio=" << damping_ratio;
+  if (rolling_friction > 0.0)
+    o << ", rolling_friction=" << rolling_friction << ", rolling_damping=" << rolling_damping;
   o << ")";
   return o.str();
 }

@@ -25,6 +25,12 @@ struct Material {
   /// Normal viscous damping as a fraction of critical, zeta = c / (2 sqrt(m* k_n)). Negative
   /// (the default): derived from `restitution` exactly (see contact_law.hpp).
   double damping_ratio = -1.0;
+  /// Rolling resistance coefficient mu_r (dimensionless, >= 0; 0, the default: off): the
+  /// rolling torque is capped at mu_r R_r F_e (see RollingResistance in contact_law.hpp).
+  double rolling_friction = 0.0;
+  /// Viscous damping of the elastic rolling spring as a fraction of critical, >= 0 (Ai et al.
+  /// 2011 use 0.3); only active while rolling_friction > 0.
+  double rolling_damping = 0.3;
 
   /// Throws std::invalid_argument naming the first parameter out of range.
   void validate() const;

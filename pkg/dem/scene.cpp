@@ -231,34 +231,68 @@ double DemScene::contact_stability_dt(std::string* culprit) const {
     const double s2 = e2 * (a.x * a.y * e.z * e.z + a.x * a.z * e.y * e.y + a.y * a.z * e.x * e.x);
     return inv_mass_[b] + 0.5 * (t + std::sqrt(std::max(0.0, t * t - 4.0 * s2)));
   };
+  // Rolling spring (when on): a pure couple, so its mode is angular only, lambda_r = k_r x (the
+  // largest principal 1/I of each body). Its dashpot is 2 eta_r sqrt(I_r k_r) with I_r from
+  // the lever arms, not the mode's own inertia k_r / lambda_r, so that mode has damping ratio
+  // zeta_r = eta_r sqrt(I_r lambda_r / k_r); it is ranked by its own limit 2 g(zeta_r) /
+  // sqrt(lambda_r), g(z) = sqrt(1 + z^2) - z, written as the lambda that gives the same limit
+  // under the normal zeta. With mu_r ~ 0.1 it is far softer than the normal mode (k_r / k_n =
+  // 2.25 mu_r^2 R_r^2); it becomes the stiffest only for mu_r of order 0.5 and above.
+  const double zeta = law_.damping().zeta;
+  const auto margin = [](double z) { return std::sqrt(1.0 + z * z) - z; };
+  const double g_normal = margin(zeta);
+  const RollingResistance& rolling = law_.rolling();
+  const auto max_inv_inertia = [&](std::size_t b) {
+    if (blocked_[b]) return 0.0;
+    const Vec3& a = inv_inertia_[b];
+    return std::max(a.x, std::max(a.y, a.z));
+  };
+  const auto rolling_mode = [&](double kr, double mobility, double inertia) {
+    if (!(kr > 0.0) || !(mobility > 0.0)) return 0.0;
+    const double lambda = kr * mobility;
+    const double g = margin(rolling.damping * std::sqrt(inertia * lambda / kr)) / g_normal;
+    return lambda / (g * g);
+  };
   const double ratio = 4.0 * material_.effective_shear() / material_.effective_young();  // k_t/k_n
+  const double inf = std::numeric_limits<double>::infinity();
   double worst = 0.0;
   long worst_i = -1, worst_j = 0;
   double worst_depth = 0.0, worst_kn = 0.0;
-  const auto consider = [&](double lambda, long i, long j, double depth, double kn) {
-    if (!(lambda > worst)) return;
-    worst = lambda;
+  bool worst_rolling = false;
+  const auto consider = [&](double lambda, double lambda_rolling, long i, long j, double depth,
+                            double kn) {
+    const double l = std::max(lambda, lambda_rolling);
+    if (!(l > worst)) return;
+    worst = l;
     worst_i = i, worst_j = j, worst_depth = depth, worst_kn = kn;
+    worst_rolling = lambda_rolling > lambda;
   };
   for (std::size_t p = 0; p < pairs_.size(); ++p) {
     const ContactOutput& o = pair_out_[p];
     if (!o.active) continue;
     const std::size_t i = pairs_[p].i, j = pairs_[p].j;
-    const double kt = pair_state_[p].history.stiffness, kn = kt / ratio;
+    const ContactHistory& h = pair_state_[p].history;
+    const double kt = h.stiffness, kn = kt / ratio;
     const Vec3 di = o.point - pos_[i], dj = o.point - pos_[j];
     const double normal = kn * (along(i, di, o.normal) + along(j, dj, o.normal));
     const double tangential = kt * (largest(i, di) + largest(j, dj));
-    consider(std::max(normal, tangential), long(i), long(j), o.depth, kn);
+    const double roll =
+        rolling_mode(h.rolling_stiffness, max_inv_inertia(i) + max_inv_inertia(j),
+                     RollingResistance::inertia(mass_[i], norm(di), mass_[j], norm(dj)));
+    consider(std::max(normal, tangential), roll, long(i), long(j), o.depth, kn);
   }
   const std::size_t nw = container_.walls.size();
   for (std::size_t i = 0; i < size(); ++i)
     for (std::size_t k = 0; k < nw; ++k) {
       const ContactOutput& o = wall_out_[i * nw + k];
       if (!o.active) continue;
-      const double kt = wall_state_[i * nw + k].history.stiffness, kn = kt / ratio;
+      const ContactHistory& h = wall_state_[i * nw + k].history;
+      const double kt = h.stiffness, kn = kt / ratio;
       const Vec3 d = o.point - pos_[i];
-      consider(std::max(kn * along(i, d, o.normal), kt * largest(i, d)), long(i), -1 - long(k),
-               o.depth, kn);
+      const double roll = rolling_mode(h.rolling_stiffness, max_inv_inertia(i),
+                                       RollingResistance::inertia(mass_[i], norm(d), inf, inf));
+      consider(std::max(kn * along(i, d, o.normal), kt * largest(i, d)), roll, long(i),
+               -1 - long(k), o.depth, kn);
     }
   if (!(worst > 0.0)) return std::numeric_limits<double>::infinity();
   if (culprit != nullptr) {
@@ -266,11 +300,12 @@ double DemScene::contact_stability_dt(std::string* culprit) const {
     o << "the contact of particle " << worst_i;
     if (worst_j >= 0) o << " and particle " << worst_j;
     else o << " and wall " << (-1 - worst_j);
-    o << " (overlap " << worst_depth << " m, normal stiffness " << worst_kn << " N/m)";
+    o << " (overlap " << worst_depth << " m, normal stiffness " << worst_kn << " N/m";
+    if (worst_rolling) o << "; its rolling spring is the stiffest mode";
+    o << ")";
     *culprit = o.str();
   }
-  const double zeta = law_.damping().zeta;
-  return 2.0 * (std::sqrt(1.0 + zeta * zeta) - zeta) / std::sqrt(worst);
+  return 2.0 * g_normal / std::sqrt(worst);
 }
 
 bool DemScene::check_guards() {
@@ -415,14 +450,14 @@ void DemScene::rebuild() {
     while (old < pairs_.size()) {
       const std::uint64_t k = (std::uint64_t(pairs_[old].i) << 32) | pairs_[old].j;
       if (k >= key) break;
-      if (pair_state_[old].active) released += pair_state_[old].history.energy;
+      if (pair_state_[old].active) released += pair_state_[old].history.stored_energy();
       ++old;
     }
     if (old < pairs_.size() && pairs_[old].i == fresh[p].i && pairs_[old].j == fresh[p].j)
       state[p] = pair_state_[old++];
   }
   for (; old < pairs_.size(); ++old)
-    if (pair_state_[old].active) released += pair_state_[old].history.energy;
+    if (pair_state_[old].active) released += pair_state_[old].history.stored_energy();
   dissipated_.dissipated_friction += released;
   pairs_.swap(fresh);
   pair_state_.swap(state);

@@ -128,7 +128,9 @@ class DemScene {
   /// Stability limit of the current contacts (s), computed at the last neighbour-list rebuild:
   /// 2 (sqrt(1 + zeta^2) - zeta) / omega_max, omega_max^2 = max over active contacts of
   /// k_n (w_A + w_B), k_n the Hertz tangent stiffness and w the largest eigenvalue of a body's
-  /// mobility at the contact point, 1/m + [d]x^T I^-1 [d]x (d: centroid to contact point).
+  /// mobility at the contact point, 1/m + [d]x^T I^-1 [d]x (d: centroid to contact point);
+  /// with rolling resistance also the rolling spring's angular mode k_r (1/I_A + 1/I_B) at its
+  /// own damping ratio (it rules only for mu_r of order 0.5 and above; see scene.cpp).
   /// +inf without contacts. See SceneOptions::on_unstable_dt.
   double stability_dt() const { return stability_dt_; }
 

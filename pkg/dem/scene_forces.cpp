@@ -38,8 +38,8 @@ inline double sign(double x) { return x > 0.0 ? 1.0 : (x < 0.0 ? -1.0 : 0.0); }
 
 void DemScene::release(PairState& state, ContactOutput& out, double dt_advance) const {
   if (!state.active && !out.active && out.iterations < 0 && out.friction_work == 0.0) return;
-  // The spring's energy is lost when the contact opens (it vanishes with k_t as d -> 0).
-  const double stored = state.active ? state.history.energy : 0.0;
+  // The springs' energy is lost when the contact opens (it vanishes with k_t, k_r as d -> 0).
+  const double stored = state.active ? state.history.stored_energy() : 0.0;
   if (state.active) {
     state.active = false;
     state.history = ContactHistory{};
@@ -109,6 +109,12 @@ void DemScene::pair_contact(std::size_t p, double dt_advance) {
   k.velocity = (vel_[j] + cross(omega_half_[j], arm_b)) - (vel_[i] + cross(omega_half_[i], arm_a));
   k.displacement = k.velocity * dt_advance;
   k.spin = 0.5 * dot(omega_half_[i] + omega_half_[j], r.normal);
+  if (law_.rolling().enabled()) {
+    const double la = norm(arm_a), lb = norm(arm_b);
+    k.angular_velocity = omega_half_[j] - omega_half_[i];
+    k.rolling_radius = RollingResistance::radius(la, lb);
+    k.rolling_inertia = RollingResistance::inertia(mass_[i], la, mass_[j], lb);
+  }
   ContactForces f;
   law_.evaluate(k, dt_advance, st.history, f);
   o.active = true;
@@ -117,8 +123,8 @@ void DemScene::pair_contact(std::size_t p, double dt_advance) {
   o.iterations = r.iterations;
   o.cold = cold;
   o.force = f.force;
-  o.torque_a = cross(arm_a, -f.force);
-  o.torque_b = cross(arm_b, f.force);
+  o.torque_a = cross(arm_a, -f.force) - f.torque;
+  o.torque_b = cross(arm_b, f.force) + f.torque;
   o.point = point;
   o.normal = r.normal;
   o.depth = r.depth;
@@ -158,12 +164,18 @@ void DemScene::wall_contacts(std::size_t i, double dt_advance) {
     k.velocity = -(vel_[i] + cross(omega_half_[i], arm));
     k.displacement = k.velocity * dt_advance;
     k.spin = 0.5 * dot(omega_half_[i], r.normal);
+    if (law_.rolling().enabled()) {  // the wall is B, at rest, of infinite mass and arm
+      const double la = norm(arm), inf = std::numeric_limits<double>::infinity();
+      k.angular_velocity = -omega_half_[i];
+      k.rolling_radius = RollingResistance::radius(la, inf);
+      k.rolling_inertia = RollingResistance::inertia(mass_[i], la, inf, inf);
+    }
     ContactForces f;
     law_.evaluate(k, dt_advance, st.history, f);
     o.active = true;
     o.sliding = f.sliding;
     o.force = f.force;
-    o.torque_a = cross(arm, -f.force);
+    o.torque_a = cross(arm, -f.force) - f.torque;
     o.point = point;
     o.normal = r.normal;
     o.depth = r.depth;

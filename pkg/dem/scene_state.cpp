@@ -3,7 +3,7 @@
 //
 // Saved: everything a step reads that is not a function of the constructor's inputs — the
 // leap-frog state (x, q at t; v, L at t - dt/2), the forces at t, the Verlet bookkeeping, the
-// candidate pairs with their warm-start normals, tangential springs and separation
+// candidate pairs with their warm-start normals, tangential and rolling springs and separation
 // certificates, the wall contacts, the last contact outputs, time, step, dt, energies and
 // statistics. Not saved, rebuilt: the per-body pair index (a function of the pair list) and
 // the shape-frame pose (a function of the principal-frame one). The constants the dynamics
@@ -20,7 +20,7 @@ namespace polyell {
 namespace {
 
 constexpr const char* kKind = "DemScene";
-constexpr std::uint32_t kVersion = 1;
+constexpr std::uint32_t kVersion = 2;  // 2: rolling resistance (material and springs)
 
 void put_cache(SnapshotWriter& w, const ContactCache& c) {
   w.put(c.normal);
@@ -33,7 +33,7 @@ void get_cache(SnapshotReader& r, ContactCache& c) {
 
 void put_material(SnapshotWriter& w, const Material& m) {
   for (double v : {m.density, m.young, m.poisson, m.friction, m.restitution, m.local_damping,
-                   m.damping_ratio})
+                   m.damping_ratio, m.rolling_friction, m.rolling_damping})
     w.put(v);
 }
 
@@ -45,6 +45,8 @@ void check_material(SnapshotReader& r, const Material& m) {
   r.expect_same(m.restitution, "material restitution");
   r.expect_same(m.local_damping, "material local_damping");
   r.expect_same(m.damping_ratio, "material damping_ratio");
+  r.expect_same(m.rolling_friction, "material rolling_friction");
+  r.expect_same(m.rolling_damping, "material rolling_damping");
 }
 
 }  // namespace
@@ -55,6 +57,10 @@ void DemScene::put_pair_state(SnapshotWriter& w, const PairState& s) {
   w.put(s.history.stiffness);
   w.put(s.history.energy);
   w.put(s.history.damping_force);
+  w.put(s.history.rolling_angle);
+  w.put(s.history.rolling_stiffness);
+  w.put(s.history.rolling_energy);
+  w.put(s.history.rolling_damping_torque);
   w.put(s.active);
   w.put(s.certified);
   w.put(s.cert_gap);
@@ -67,6 +73,10 @@ void DemScene::get_pair_state(SnapshotReader& r, PairState& s) {
   s.history.stiffness = r.get_double();
   s.history.energy = r.get_double();
   s.history.damping_force = r.get_double();
+  s.history.rolling_angle = r.get_vec3();
+  s.history.rolling_stiffness = r.get_double();
+  s.history.rolling_energy = r.get_double();
+  s.history.rolling_damping_torque = r.get_vec3();
   s.active = r.get_bool();
   s.certified = r.get_bool();
   s.cert_gap = r.get_double();

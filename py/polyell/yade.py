@@ -100,21 +100,25 @@ def _container_bounds(scene):
 
 def dem(semi_axes, positions, orientations, *, container, density: float = 2650.0,
         young: float = 1e9, poisson: float = 0.25, friction: float = 0.5,
-        restitution: float = 0.5, local_damping: float = 0.0, velocities=None,
+        restitution: float = 0.5, local_damping: float = 0.0, rolling_friction: float = 0.0,
+        rolling_damping: float = 0.3, velocities=None,
         angular_velocities=None, substeps: int = 200, sync_period: int = 5,
         max_speed=None, unbalanced_force: float = 1e-2, max_steps: int = 2_000_000,
         plot_period: int = 5, progress_seconds: float = 5.0, quiet: bool = False,
         state: bytes | None = None, **scene_options) -> Driver:
     """A polyell.DemScene of the given state (positions are CENTROIDS) in the open-top box
-    container = (lo, hi), mirrored and attached. Units: SI (kg/m^3, Pa, m/s).
+    container = (lo, hi), mirrored and attached. Units: SI (kg/m^3, Pa, m/s); rolling_friction
+    is the dimensionless rolling resistance mu_r (0: off), rolling_damping its dashpot as a
+    fraction of critical (see polyell.Material).
 
-    state: a DemScene.save_state() snapshot (a checkpoint's state.bin) to continue from
+    state: a DemScene.save_state() snapshot (a checkpoint's state-*.bin) to continue from
     instead of positions/velocities: the run goes on bitwise as the one that wrote it (contact
     history, time step and step count included). ValueError if it was written by a scene of
     other shapes, material, container or options."""
     lo, hi = (np.asarray(v, float) for v in container)
     material = dict(density=density, young=young, poisson=poisson, friction=friction,
-                    restitution=restitution, local_damping=local_damping)
+                    restitution=restitution, local_damping=local_damping,
+                    rolling_friction=rolling_friction, rolling_damping=rolling_damping)
     make = _dem_factory(material, lo, hi, scene_options)
     if state is None:
         scene = make(positions, orientations, velocities, angular_velocities, semi_axes)
@@ -143,19 +147,22 @@ def _dem_factory(material: dict, lo, hi, scene_options: dict):
 
 def deposition(semi_axes, seed: int = 0, *, container_width=None, density: float = 2650.0,
                young: float = 1e9, poisson: float = 0.25, friction: float = 0.5,
-               restitution: float = 0.5, local_damping: float = 0.0, substeps: int = 200,
+               restitution: float = 0.5, local_damping: float = 0.0,
+               rolling_friction: float = 0.0, rolling_damping: float = 0.3, substeps: int = 200,
                sync_period: int = 5, max_speed=None, unbalanced_force: float = 1e-2,
                max_steps: int = 2_000_000, plot_period: int = 5, progress_seconds: float = 5.0,
                quiet: bool = False, **scene_options) -> Driver:
     """polyell.deposition_scene (particles at rest in a column over an open-top square box of
-    side container_width, m; default ~ sqrt(n) / 2 mean diameters), mirrored and attached."""
+    side container_width, m; default ~ sqrt(n) / 2 mean diameters), mirrored and attached.
+    Material arguments as for dem()."""
     polyell = _api()
 
     a = np.asarray(semi_axes, float)
     if container_width is None:
         container_width = default_container_width(a)
     material = dict(density=density, young=young, poisson=poisson, friction=friction,
-                    restitution=restitution, local_damping=local_damping)
+                    restitution=restitution, local_damping=local_damping,
+                    rolling_friction=rolling_friction, rolling_damping=rolling_damping)
     scene = polyell.deposition_scene(a, polyell.Material(**material), float(container_width),
                                      int(seed), **scene_options)
     bounds = _container_bounds(scene)

@@ -116,9 +116,13 @@ Elastic-frictional material of a DEM scene (particles and walls alike), SI units
 well under 1 % of the radius (1e8 Pa gives ~5 %); the time step scales as 1/sqrt(young).
 ``restitution`` sets the normal viscous damping exactly for a binary Hertz collision;
 ``damping_ratio`` (fraction of critical, >= 0) overrides it when given. ``local_damping`` is
-Cundall's non-viscous damping of YADE's NewtonIntegrator (0 = off).)doc")
+Cundall's non-viscous damping of YADE's NewtonIntegrator (0 = off). ``rolling_friction``
+(mu_r, 0 = off) adds an elastic-plastic rolling torque capped at mu_r R_r F_n, with a dashpot
+of ``rolling_damping`` (fraction of critical) below the cap (Ai et al. 2011, type C): without
+it, convex grains rocking or rolling on a floor or in a pit are damped only by slip.)doc")
       .def(pyb::init([](double density, double young, double poisson, double friction,
-                        double restitution, double local_damping, const pyb::object& damping_ratio) {
+                        double restitution, double local_damping, const pyb::object& damping_ratio,
+                        double rolling_friction, double rolling_damping) {
              Material mat;
              mat.density = density;
              mat.young = young;
@@ -126,6 +130,8 @@ Cundall's non-viscous damping of YADE's NewtonIntegrator (0 = off).)doc")
              mat.friction = friction;
              mat.restitution = restitution;
              mat.local_damping = local_damping;
+             mat.rolling_friction = rolling_friction;
+             mat.rolling_damping = rolling_damping;
              if (!damping_ratio.is_none()) {
                mat.damping_ratio = damping_ratio.cast<double>();
                if (!(mat.damping_ratio >= 0.0))
@@ -139,13 +145,19 @@ Cundall's non-viscous damping of YADE's NewtonIntegrator (0 = off).)doc")
            pyb::arg("poisson") = Material{}.poisson, pyb::arg("friction") = Material{}.friction,
            pyb::arg("restitution") = Material{}.restitution,
            pyb::arg("local_damping") = Material{}.local_damping,
-           pyb::arg("damping_ratio") = pyb::none())
+           pyb::arg("damping_ratio") = pyb::none(),
+           pyb::arg("rolling_friction") = Material{}.rolling_friction,
+           pyb::arg("rolling_damping") = Material{}.rolling_damping)
       .def_readonly("density", &Material::density, "kg/m^3")
       .def_readonly("young", &Material::young, "Pa")
       .def_readonly("poisson", &Material::poisson)
       .def_readonly("friction", &Material::friction)
       .def_readonly("restitution", &Material::restitution)
       .def_readonly("local_damping", &Material::local_damping)
+      .def_readonly("rolling_friction", &Material::rolling_friction,
+                    "rolling resistance coefficient mu_r (0: off)")
+      .def_readonly("rolling_damping", &Material::rolling_damping,
+                    "rolling dashpot, fraction of critical")
       .def_property_readonly("damping_ratio", &Material::resolved_damping_ratio,
                              "normal damping as a fraction of critical (derived from restitution "
                              "unless given)")

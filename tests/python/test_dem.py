@@ -131,11 +131,37 @@ def test_positions_can_be_edited():
     "kwargs, word",
     [({"young": -1.0}, "young"), ({"density": 0.0}, "density"), ({"friction": -0.2}, "friction"),
      ({"restitution": 0.0}, "restitution"), ({"poisson": 0.6}, "poisson"),
-     ({"local_damping": 1.5}, "local_damping")],
+     ({"local_damping": 1.5}, "local_damping"),
+     ({"rolling_friction": -0.1}, "rolling_friction"),
+     ({"rolling_friction": math.nan}, "rolling_friction"),
+     ({"rolling_friction": 0.1, "rolling_damping": -0.3}, "rolling_damping"),
+     ({"rolling_damping": math.inf}, "rolling_damping")],
 )
 def test_bad_material_names_the_parameter(kwargs, word):
     with pytest.raises(ValueError, match=word):
         pe.Material(**kwargs)
+
+
+def test_rolling_friction_brakes_a_rolling_sphere():
+    # Capped rolling couple mu_r r F_n: dv/dt = -5/7 mu_r g; off (the default) it rolls on.
+    r, v0, g = 0.5, 1.0, 9.81
+    speeds = {}
+    for mu_r in (0.0, 0.1):
+        mat = pe.Material(rolling_friction=mu_r)
+        assert mat.rolling_friction == mu_r and mat.rolling_damping == pytest.approx(0.3)
+        mass = 4.0 / 3.0 * math.pi * r**3 * mat.density
+        d = (3 * mass * g / (4 * mat.effective_young * math.sqrt(r))) ** (2 / 3)
+        s = pe.DemScene(semi_axes=[[r] * 6], positions=[[0.0, 0.0, r - d]],
+                        orientations=[[1.0, 0.0, 0.0, 0.0]], material=mat,
+                        container=pe.Container.planes([[0, 0, 0]], [[0, 0, 1]]), threads=1)
+        s.velocities = [[v0, 0.0, 0.0]]
+        s.angular_velocities = [[0.0, v0 / r, 0.0]]
+        s.step(n=int(0.5 / s.dt))
+        speeds[mu_r] = (s.velocities[0, 0], s.time)
+    assert speeds[0.0][0] == pytest.approx(v0, abs=1e-3)
+    v, t = speeds[0.1]
+    assert (v0 - v) / t == pytest.approx(5 / 7 * 0.1 * g, rel=3e-2)
+    assert "rolling_friction=0.1" in repr(pe.Material(rolling_friction=0.1))
 
 
 def test_bad_scene_parameters():

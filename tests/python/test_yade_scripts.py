@@ -158,6 +158,16 @@ def test_deposit_polyell_engine(tmp_path):
     _check_deposit(tmp_path, 10)
 
 
+@needs_dem
+def test_deposit_polyell_engine_with_rolling_friction(tmp_path):
+    proc = yade(os.path.join(SCRIPTS, "deposit.py"), "--shape", "oblate", "--n", 10,
+                "--seed", 4, "--out", tmp_path, "--max-steps", 40000, "--rolling-friction", 0.1,
+                "--quiet")
+    _ok(proc)
+    summary, _ = _check_deposit(tmp_path, 10)
+    assert summary["parameters"]["rolling_friction"] == 0.1
+
+
 def test_deposit_from_mc_packing(mc_dir, tmp_path):
     engine = "polyell" if _has_dem() else "yade"
     args = ["--from", mc_dir, "--out", tmp_path, "--engine", engine, "--no-vtk", "--quiet"]
@@ -187,6 +197,10 @@ BAD = [
     (["--poisson", "0.7"], "'0.7'"),
     (["--engine", "lammps"], "'lammps'"),
     (["--engine", "yade", "--resume", "x"], "--resume"),
+    (["--rolling-friction", "-0.1"], "'-0.1'"),
+    (["--rolling-friction", "nan"], "'nan'"),
+    (["--rolling-damping", "-1"], "'-1'"),
+    (["--engine", "yade", "--rolling-friction", "0.1"], "--rolling-friction"),
 ]
 
 

@@ -5,4 +5,5 @@ polyell_cpp_test(test_dem
   cpp/dem/test_dynamics.cpp
   cpp/dem/test_deposition.cpp
   cpp/dem/test_guards.cpp
+  cpp/dem/test_rolling.cpp
 )
