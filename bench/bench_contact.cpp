@@ -119,6 +119,40 @@ void BM_BroadPhase_Carrots(benchmark::State& state) {
 }
 
 BENCHMARK(BM_BroadPhase_Carrots)->Arg(10000)->Unit(benchmark::kMillisecond);
+
+// The MC's first rebuild on log-normal spheres (sigma 0.25): uniform random centres in the
+// periodic cube of packing fraction 0.86, skin 0.1 x mean radius. Time per body: ns/item.
+void BM_BroadPhase_Spheres(benchmark::State& state) {
+  test::Rng rng(5);
+  const int n = static_cast<int>(state.range(0));
+  std::vector<double> radii;
+  double volume = 0.0, mean = 0.0;
+  for (int i = 0; i < n; ++i) {
+    radii.push_back(std::exp(0.25 * std::sqrt(-2 * std::log(rng.uniform() + 1e-300)) *
+                             std::cos(6.283185307179586 * rng.uniform())));
+    volume += 4.18879020478639 * radii.back() * radii.back() * radii.back();
+    mean += radii.back() / n;
+  }
+  const double side = std::cbrt(volume / 0.86);
+  std::vector<Aabb> boxes;
+  for (const double r : radii) {
+    const Vec3 c{rng.uniform(0, side), rng.uniform(0, side), rng.uniform(0, side)};
+    boxes.push_back({c - Vec3{r, r, r}, c + Vec3{r, r, r}});
+  }
+  BroadPhase bp;
+  bp.set_periodic({0, 0, 0}, {side, side, side});
+  std::vector<CandidatePair> out;
+  for (auto _ : state) {
+    bp.find_pairs(boxes.data(), boxes.size(), 0.1 * mean, out);
+    benchmark::DoNotOptimize(out.data());
+  }
+  state.SetItemsProcessed(state.iterations() * n);
+  state.counters["ns_per_body"] = benchmark::Counter(
+      static_cast<double>(state.iterations()) * n, benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
+  state.counters["pairs_per_box"] = static_cast<double>(out.size()) / n;
+}
+
+BENCHMARK(BM_BroadPhase_Spheres)->Arg(1000)->Arg(10000)->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_SphereSphere);
 BENCHMARK(BM_Ellipsoid_Cold);
 BENCHMARK(BM_Ellipsoid_Warm);

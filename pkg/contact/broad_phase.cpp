@@ -93,127 +93,135 @@ void BroadPhase::find_pairs(const Aabb* boxes, std::size_t n, double margin,
   for (int k = 0; k < 3; ++k) edge[k] = periodic_ ? size_[k] / dims[k] : cell_;
   const std::size_t ncell = static_cast<std::size_t>(dims[0] * dims[1] * dims[2]);
 
-  // Cell ranges of each box (unwrapped indices), relative to the grid origin.
-  auto range = [&](const Aabb& b, int k, long& c0, long& c1) {
-    c0 = floor_index(b.lo[k] - glo[k], edge[k]);
-    c1 = floor_index(b.hi[k] - glo[k], edge[k]);
-    if (!periodic_) {
-      c0 = std::clamp(c0, 0L, dims[k] - 1);
-      c1 = std::clamp(c1, 0L, dims[k] - 1);
+  // Cell range of each box along each axis (unwrapped indices), relative to the grid origin.
+  spans_.resize(n);
+  for (std::size_t b = 0; b < n; ++b) {
+    for (int k = 0; k < 3; ++k) {
+      long c0 = floor_index(inflated_[b].lo[k] - glo[k], edge[k]);
+      long c1 = floor_index(inflated_[b].hi[k] - glo[k], edge[k]);
+      if (!periodic_) {
+        c0 = std::clamp(c0, 0L, dims[k] - 1);
+        c1 = std::clamp(c1, 0L, dims[k] - 1);
+      }
+      spans_[b].c0[k] = c0;
+      spans_[b].c1[k] = c1;
     }
-  };
-  // Wrapped cell index and periodic image of unwrapped index u along axis k. A box lies within
-  // one period of the box, so the integer division is only the fallback.
-  auto wrap_axis = [&](long u, int k, long& w, std::int8_t& image) {
-    const long d = dims[k];
-    if (!periodic_ || (u >= 0 && u < d)) {
+  }
+  // Wrapped cell index and periodic image of the unwrapped index u along axis k; the cell
+  // loops below then step the wrapped index incrementally.
+  auto wrap_axis = [&](long u, int k, long& w, int& image) {
+    if (!periodic_) {
       w = u;
       image = 0;
-    } else if (u < 0 && u >= -d) {
-      w = u + d;
-      image = -1;
-    } else if (u >= d && u < 2 * d) {
-      w = u - d;
-      image = 1;
-    } else {
-      w = wrap(u, d);
-      image = static_cast<std::int8_t>((u - w) / d);
+      return;
     }
+    w = wrap(u, dims[k]);
+    image = static_cast<int>((u - w) / dims[k]);
   };
-  // Visits every cell a box covers: f(wrapped cell id, image per axis, first), where bit k of
-  // `first` says the cell is the box's first along axis k (its lower corner's cell there).
-  auto for_cells = [&](const long* r0, const long* r1, auto&& f) {
+  // Visits every cell a box covers: f(key, image per axis) with key = 8 x (wrapped cell id) +
+  // first, where bit k of `first` says the cell is the box's first along axis k.
+  auto for_cells = [&](const Span& sp, auto&& f) {
+    long w0[3];
+    int i0[3];
+    for (int k = 0; k < 3; ++k) wrap_axis(sp.c0[k], k, w0[k], i0[k]);
     std::int8_t image[3];
-    long w[3];
-    for (long cz = r0[2]; cz <= r1[2]; ++cz) {
-      wrap_axis(cz, 2, w[2], image[2]);
-      for (long cy = r0[1]; cy <= r1[1]; ++cy) {
-        wrap_axis(cy, 1, w[1], image[1]);
-        const std::size_t row = static_cast<std::size_t>((w[2] * dims[1] + w[1]) * dims[0]);
-        const unsigned first_yz = (cy == r0[1] ? 2u : 0u) | (cz == r0[2] ? 4u : 0u);
-        for (long cx = r0[0]; cx <= r1[0]; ++cx) {
-          wrap_axis(cx, 0, w[0], image[0]);
-          f(row + static_cast<std::size_t>(w[0]), image, first_yz | (cx == r0[0] ? 1u : 0u));
+    long wz = w0[2];
+    image[2] = static_cast<std::int8_t>(i0[2]);
+    for (long cz = sp.c0[2]; cz <= sp.c1[2]; ++cz) {
+      long wy = w0[1];
+      image[1] = static_cast<std::int8_t>(i0[1]);
+      for (long cy = sp.c0[1]; cy <= sp.c1[1]; ++cy) {
+        const std::size_t row = static_cast<std::size_t>((wz * dims[1] + wy) * dims[0]);
+        const unsigned first_yz = (cy == sp.c0[1] ? 2u : 0u) | (cz == sp.c0[2] ? 4u : 0u);
+        long wx = w0[0];
+        image[0] = static_cast<std::int8_t>(i0[0]);
+        for (long cx = sp.c0[0]; cx <= sp.c1[0]; ++cx) {
+          f(8 * (row + static_cast<std::size_t>(wx)) + (first_yz | (cx == sp.c0[0] ? 1u : 0u)),
+            image);
+          if (++wx == dims[0]) wx = 0, ++image[0];
         }
+        if (++wy == dims[1]) wy = 0, ++image[1];
       }
+      if (++wz == dims[2]) wz = 0, ++image[2];
     }
   };
 
-  // Counting sort of (cell, body) entries: count, prefix-sum, fill.
-  cell_start_.assign(ncell + 1, 0);
-  for (std::size_t b = 0; b < n; ++b) {
-    long r0[3], r1[3];
-    for (int k = 0; k < 3; ++k) range(inflated_[b], k, r0[k], r1[k]);
-    for_cells(r0, r1, [&](std::size_t c, const std::int8_t*, unsigned) { ++cell_start_[c + 1]; });
-  }
-  for (std::size_t c = 0; c < ncell; ++c) cell_start_[c + 1] += cell_start_[c];
-  entries_.resize(cell_start_[ncell]);
-  grouped_.resize(entries_.size());
+  // Counting sort of (cell, body) entries keyed by (cell, first), so each cell's entries come
+  // grouped by `first` (and by body within a group): count, prefix-sum, fill.
+  const std::size_t nkey = 8 * ncell;
+  cell_start_.assign(nkey + 1, 0);
+  for (std::size_t b = 0; b < n; ++b)
+    for_cells(spans_[b], [&](std::size_t key, const std::int8_t*) { ++cell_start_[key + 1]; });
+  for (std::size_t c = 0; c < nkey; ++c) cell_start_[c + 1] += cell_start_[c];
+  entries_.resize(cell_start_[nkey]);
   cursor_.assign(cell_start_.begin(), cell_start_.end() - 1);
   for (std::size_t b = 0; b < n; ++b) {
-    long r0[3], r1[3];
-    for (int k = 0; k < 3; ++k) range(inflated_[b], k, r0[k], r1[k]);
-    for_cells(r0, r1, [&](std::size_t c, const std::int8_t* image, unsigned first) {
-      Entry& e = entries_[cursor_[c]++];
+    for_cells(spans_[b], [&](std::size_t key, const std::int8_t* image) {
+      Entry& e = entries_[cursor_[key]++];
       e.body = static_cast<std::uint32_t>(b);
-      e.first = static_cast<std::uint8_t>(first);
       for (int k = 0; k < 3; ++k) e.image[k] = image[k];
     });
   }
 
+  // Pairs per cell, reported only by the cell that owns their intersection's lower corner:
+  // both boxes cover the cell, so that corner lies in it exactly when, along every axis, one
+  // of the two starts there (first_p | first_q == 7). The grouping by `first` enumerates just
+  // those pairs: group 7 meets every group, 3 meets 4, 5 and 6, 5 meets 2 and 6, 6 meets 1.
+  // The box test has no branches: every tested pair is written and kept if it overlaps.
+  static constexpr unsigned kMeets[][2] = {{0, 7}, {1, 7}, {2, 7}, {3, 7}, {4, 7}, {5, 7},
+                                           {6, 7}, {3, 4}, {3, 5}, {3, 6}, {5, 6}, {1, 6},
+                                           {2, 5}};
+  const double period[3] = {periodic_ ? size_[0] : 0.0, periodic_ ? size_[1] : 0.0,
+                            periodic_ ? size_[2] : 0.0};
+  const Aabb* box = inflated_.data();
+  std::size_t found = 0;
   auto test_pair = [&](const Entry& ep, const Entry& eq) {
     const bool swap = ep.body > eq.body;
     const Entry& ei = swap ? eq : ep;
     const Entry& ej = swap ? ep : eq;
-    const Aabb& bi = inflated_[ei.body];
-    const Aabb& bj = inflated_[ej.body];
-    CandidatePair pair;
+    const Aabb& bi = box[ei.body];
+    const Aabb& bj = box[ej.body];
+    CandidatePair& pair = scratch_[found];
     pair.i = ei.body;
     pair.j = ej.body;
+    bool overlap = true;
     for (int k = 0; k < 3; ++k) {
       // In this cell's frame body b is displaced by -image_b periods, so j is seen at
       // image shift (image_i - image_j) relative to i.
       const int shift = ei.image[k] - ej.image[k];
       pair.shift[k] = static_cast<std::int8_t>(shift);
-      const double off = periodic_ ? shift * size_[k] : 0.0;
-      if (!(bi.lo[k] <= bj.hi[k] + off && bj.lo[k] + off <= bi.hi[k])) return;
+      const double off = shift * period[k];
+      overlap &= (bi.lo[k] <= bj.hi[k] + off) & (bj.lo[k] + off <= bi.hi[k]);
     }
-    out.push_back(pair);
+    found += overlap ? 1 : 0;
   };
-  // Pairs per cell, reported only by the cell that owns their intersection's lower corner:
-  // both boxes cover the cell, so that corner lies in it exactly when, along every axis, one
-  // of the two starts there (first_p | first_q == 7). Grouping a cell's entries by `first`
-  // enumerates just those pairs: group 7 meets every group, 3 meets 4, 5 and 6, 5 meets 2 and
-  // 6, 6 meets 1.
-  static constexpr unsigned kMeets[][2] = {{0, 7}, {1, 7}, {2, 7}, {3, 7}, {4, 7}, {5, 7},
-                                           {6, 7}, {3, 4}, {3, 5}, {3, 6}, {5, 6}, {1, 6},
-                                           {2, 5}};
+  if (scratch_.size() < 4 * n) scratch_.resize(4 * n);
   for (std::size_t c = 0; c < ncell; ++c) {
-    const std::uint32_t s = cell_start_[c], e = cell_start_[c + 1];
-    if (e - s < 2) continue;
-    std::uint32_t group[9] = {0, 0, 0, 0, 0, 0, 0, 0, 0};
-    for (std::uint32_t p = s; p < e; ++p) ++group[entries_[p].first + 1];
-    for (int g = 0; g < 8; ++g) group[g + 1] += group[g];
-    std::uint32_t fill[8];
-    for (int g = 0; g < 8; ++g) fill[g] = s + group[g];
-    for (std::uint32_t p = s; p < e; ++p) grouped_[fill[entries_[p].first]++] = entries_[p];
-    const Entry* cell = grouped_.data() + s;
-    for (std::uint32_t p = group[7]; p < group[8]; ++p)
-      for (std::uint32_t q = p + 1; q < group[8]; ++q) test_pair(cell[p], cell[q]);
-    for (const auto& m : kMeets)
-      for (std::uint32_t p = group[m[0]]; p < group[m[0] + 1]; ++p)
-        for (std::uint32_t q = group[m[1]]; q < group[m[1] + 1]; ++q) test_pair(cell[p], cell[q]);
+    const std::uint32_t* g = cell_start_.data() + 8 * c;  // group f: [g[f], g[f + 1])
+    const std::uint32_t count = g[8] - g[0];
+    if (count < 2) continue;
+    // At most count (count - 1) / 2 tests, each writing one slot.
+    const std::size_t bound = found + std::size_t(count) * (count - 1) / 2;
+    if (scratch_.size() < bound) scratch_.resize(std::max(bound, 2 * scratch_.size()));
+    const Entry* cell = entries_.data();
+    for (std::uint32_t p = g[7]; p < g[8]; ++p)
+      for (std::uint32_t q = p + 1; q < g[8]; ++q) test_pair(cell[p], cell[q]);
+    for (const auto& m : kMeets) {
+      if (g[m[0]] == g[m[0] + 1] || g[m[1]] == g[m[1] + 1]) continue;
+      for (std::uint32_t p = g[m[0]]; p < g[m[0] + 1]; ++p)
+        for (std::uint32_t q = g[m[1]]; q < g[m[1] + 1]; ++q) test_pair(cell[p], cell[q]);
+    }
   }
   // Order by (i, j) in O(pairs): bucket by i (counting sort), then each short bucket by j.
   count_.assign(n + 1, 0);
-  for (const CandidatePair& p : out) ++count_[p.i + 1];
+  for (std::size_t p = 0; p < found; ++p) ++count_[scratch_[p].i + 1];
   for (std::size_t b = 0; b < n; ++b) count_[b + 1] += count_[b];
-  scratch_.resize(out.size());
+  out.resize(found);
   cursor_.assign(count_.begin(), count_.end() - 1);
-  for (const CandidatePair& p : out) scratch_[cursor_[p.i]++] = p;
+  for (std::size_t p = 0; p < found; ++p) out[cursor_[scratch_[p].i]++] = scratch_[p];
   for (std::size_t b = 0; b < n; ++b) {
-    CandidatePair* first = scratch_.data() + count_[b];
-    CandidatePair* last = scratch_.data() + count_[b + 1];
+    CandidatePair* first = out.data() + count_[b];
+    CandidatePair* last = out.data() + count_[b + 1];
     for (CandidatePair* x = first + 1; x < last; ++x) {  // insertion sort: buckets are short
       const CandidatePair v = *x;
       CandidatePair* y = x;
@@ -221,7 +229,6 @@ void BroadPhase::find_pairs(const Aabb* boxes, std::size_t n, double margin,
       *y = v;
     }
   }
-  out.swap(scratch_);
 }
 
 }  // namespace polyell

@@ -53,17 +53,21 @@ class BroadPhase {
   bool periodic_ = false;
   Vec3 lo_, size_;
   double fixed_cell_ = 0.0, cell_ = 0.0;
-  // One (cell, body) entry: which axes the cell is the body's first along (bit k: the box's
-  // lower corner lies in this cell's slab along axis k) and the periodic image it is seen in.
+  // One (cell, body) entry and the periodic image the body is seen in there. Entries are
+  // sorted by (cell, first), where bit k of first says the box's lower corner lies in this
+  // cell's slab along axis k.
   struct Entry {
     std::uint32_t body;
-    std::uint8_t first;
     std::int8_t image[3];
   };
+  struct Span {  // a box's cell range per axis, unwrapped, inclusive
+    long c0[3], c1[3];
+  };
   // Reused buffers.
-  std::vector<std::uint32_t> cell_start_, cursor_, count_;
+  std::vector<std::uint32_t> cell_start_, cursor_, count_;  // cell_start_: per (cell, first)
   std::vector<CandidatePair> scratch_;
-  std::vector<Entry> entries_, grouped_;
+  std::vector<Span> spans_;
+  std::vector<Entry> entries_;
   std::vector<double> extents_;
   std::vector<Aabb> inflated_;
 };

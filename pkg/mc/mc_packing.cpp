@@ -31,6 +31,8 @@ void MonteCarloPacking::init(const std::vector<std::array<double, 6>>& semi_axes
   max_extent_ = 0.0;
   max_reach_ = 0.0;
   reach_.resize(n);
+  bound_.resize(n);
+  sphere_.resize(n);
   double mean_radius = 0.0;
   for (std::size_t i = 0; i < n; ++i) {
     shapes_.emplace_back(semi_axes[i]);  // validates, naming the bad semi-axis
@@ -40,6 +42,8 @@ void MonteCarloPacking::init(const std::vector<std::array<double, 6>>& semi_axes
     total_volume_ += s.volume();
     max_extent_ = std::max(max_extent_, 2.0 * s.bounding_radius());
     reach_[i] = s.bounding_radius() + norm(s.centroid());
+    bound_[i] = s.bounding_radius();
+    sphere_[i] = s.kind() == ShapeKind::Sphere ? 1 : 0;
     max_reach_ = std::max(max_reach_, reach_[i]);
     mean_radius += radius_[i] / static_cast<double>(n);
     // m I^-1 = P diag(m / lambda) P^T from the principal decomposition.

@@ -110,10 +110,8 @@ class MonteCarloPacking {
     std::int8_t shift[3];
     ContactCache cache;
   };
-  struct PairSlot {  // result of one pair evaluation
-    double depth;
+  struct PairSlot {  // result of one pair evaluation; its move is in moves_ when overlapping
     double relative;  // depth / (R_i + R_j), 0 if not overlapping
-    McPairMove move;
     bool overlapping;
   };
   struct WallSlot {  // sum over the walls touching one particle
@@ -151,6 +149,8 @@ class MonteCarloPacking {
   McOptions opt_;
   std::vector<PolyEllipsoid> shapes_;
   std::vector<double> mass_, radius_;
+  std::vector<double> bound_;          // bounding radius, by particle (the pair loop's copy)
+  std::vector<std::uint8_t> sphere_;   // 1 for a sphere
   std::vector<Mat3> inv_inertia_local_;  // (m I_shape)^-1 * m = (I/m)^-1, shape frame
   std::vector<Vec3> centroid_;
   std::vector<Quat> quat_;
@@ -173,6 +173,7 @@ class MonteCarloPacking {
   std::vector<CandidatePair> candidates_;
   std::vector<Pair> pairs_, next_pairs_;
   std::vector<PairSlot> slots_;
+  std::vector<McPairMove> moves_;  // per pair, valid where its slot is overlapping
   std::vector<WallSlot> walls_;
   std::vector<std::uint32_t> adj_start_, adj_, cursor_;  // CSR: per particle, (pair << 1) | side
   BroadPhase broad_phase_;

@@ -94,8 +94,19 @@ void MonteCarloPacking::find_candidates(double margin, std::vector<Pair>& out) {
   out.clear();
   const std::size_t n = size();
   const bool periodic = opt_.boundary == McBoundary::Periodic;
-  const double smallest = std::min({box_size_.x, box_size_.y, box_size_.z});
-  if (!periodic || max_extent_ + 2.0 * margin < 0.5 * smallest) {
+  // The broad phase needs every inflated box under half the period along each axis: then a
+  // pair meets in at most one image per axis, at the rebuild and (through the skin bound)
+  // until the next. The current boxes decide, not the bounding diameters: a 1000-carrot box
+  // is only a few diameters wide, and the brute force below costs O(27 n^2).
+  bool boxes_fit = true;
+  if (periodic) {
+    Vec3 widest;  // written as BroadPhase checks it
+    for (std::size_t i = 0; i < n; ++i)
+      for (int k = 0; k < 3; ++k)
+        widest[k] = std::max(widest[k], (aabb_[i].hi[k] + margin) - (aabb_[i].lo[k] - margin));
+    for (int k = 0; k < 3; ++k) boxes_fit = boxes_fit && widest[k] < 0.5 * box_size_[k];
+  }
+  if (!periodic || boxes_fit) {
     if (periodic) {
       broad_phase_.set_periodic(box_lo_, box_size_);
     } else {
@@ -112,7 +123,7 @@ void MonteCarloPacking::find_candidates(double margin, std::vector<Pair>& out) {
     }
     return;
   }
-  // A box under two particle diameters: a pair may touch through several images, which the
+  // A box under two box widths: a pair may touch through several images, which the
   // broad phase (nearest image only) does not report. Brute force over the 27 images.
   for (std::uint32_t i = 0; i < n; ++i)
     for (std::uint32_t j = i + 1; j < n; ++j)
@@ -183,12 +194,11 @@ bool MonteCarloPacking::separated(const Pair& p, const Vec3& offset) const {
   // exact certificate of no overlap, so the kernel is not needed for pairs that stay apart.
   if (!boxes_overlap(aabb_[p.i], aabb_[p.j], offset, 0.0)) return true;
   const Vec3 d = origin_[p.j] + offset - origin_[p.i];
-  const double reach = shapes_[p.i].bounding_radius() + shapes_[p.j].bounding_radius();
+  const double reach = bound_[p.i] + bound_[p.j];
   const double d2 = norm2(d);
   if (d2 > reach * reach) return true;
   // Two spheres: the bounding spheres are exact, and the analytic kernel is cheaper than a plane.
-  if (shapes_[p.i].kind() == ShapeKind::Sphere && shapes_[p.j].kind() == ShapeKind::Sphere)
-    return false;
+  if (sphere_[p.i] & sphere_[p.j]) return false;
   // The cached normal (the last query's), else the line between the origins: the kernel's
   // cache is left as it is, so a first query still takes the kernel's global search.
   Vec3 n;
@@ -203,6 +213,7 @@ bool MonteCarloPacking::separated(const Pair& p, const Vec3& offset) const {
 
 void MonteCarloPacking::evaluate_pairs() {
   slots_.resize(pairs_.size());
+  moves_.resize(pairs_.size());
   const long m = static_cast<long>(pairs_.size());
 #pragma omp parallel for schedule(dynamic, 64) num_threads(thread_count()) if (parallel(m))
   for (long k = 0; k < m; ++k) {
@@ -211,20 +222,21 @@ void MonteCarloPacking::evaluate_pairs() {
     slot.overlapping = false;
     slot.relative = 0.0;
     const Vec3 off = image_offset(p.shift);
-    if (separated(p, off)) {
-      slot.depth = -1.0;
-      continue;
-    }
-    const ContactResult r = contact(shapes_[p.i], origin_[p.i], quat_[p.i], shapes_[p.j],
-                                    origin_[p.j] + off, quat_[p.j], &p.cache, opt_.contact);
-    slot.depth = r.depth;
+    if (separated(p, off)) continue;
+    // Two spheres: contact()'s own analytic path, without its dispatch and shape reads.
+    const ContactResult r =
+        sphere_[p.i] & sphere_[p.j]
+            ? sphere_sphere_contact(bound_[p.i], origin_[p.i], bound_[p.j], origin_[p.j] + off,
+                                    &p.cache)
+            : contact(shapes_[p.i], origin_[p.i], quat_[p.i], shapes_[p.j], origin_[p.j] + off,
+                      quat_[p.j], &p.cache, opt_.contact);
     // A non-finite answer (never expected) is dropped rather than poisoning the packing.
     if (!(std::isfinite(r.depth) && r.depth > 0.0 && is_finite(r.normal) &&
           is_finite(r.point_a) && is_finite(r.point_b)))
       continue;
     double wi, wj;
     weights(p.i, p.j, wi, wj);
-    slot.move = pair_move(body(p.i, {}), body(p.j, off), r.point_a, r.point_b, r.normal, r.depth,
+    moves_[k] = pair_move(body(p.i, {}), body(p.j, off), r.point_a, r.point_b, r.normal, r.depth,
                           wi, wj, opt_.rotation);
     slot.relative = r.depth / (radius_[p.i] + radius_[p.j]);
     slot.overlapping = true;
@@ -321,7 +333,7 @@ void MonteCarloPacking::move_jacobi() {
     Vec3 t, r;
     int count = 0;
     for (std::uint32_t e = adj_start_[i]; e < adj_start_[i + 1]; ++e) {
-      const McPairMove& mv = slots_[adj_[e] >> 1].move;
+      const McPairMove& mv = moves_[adj_[e] >> 1];
       if (adj_[e] & 1u) {
         t += mv.tj;
         r += mv.rj;
