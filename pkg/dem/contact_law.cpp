@@ -74,22 +74,6 @@ double damping_ratio_for_restitution(double restitution) {
   return 0.5 * (lo + hi);
 }
 
-void HertzNormal::evaluate(double overlap, double effective_radius, double& force,
-                           double& stiffness, double& energy) const {
-  const double root = std::sqrt(effective_radius * overlap);  // sqrt(R* d)
-  stiffness = 2.0 * effective_young * root;
-  force = stiffness * overlap * (2.0 / 3.0);
-  energy = 0.4 * force * overlap;
-}
-
-double ViscousDamping::coefficient(double effective_mass, double stiffness) const {
-  return 2.0 * zeta * std::sqrt(effective_mass * stiffness);
-}
-
-double MindlinTangential::stiffness(double overlap, double effective_radius) const {
-  return 8.0 * effective_shear * std::sqrt(effective_radius * overlap);
-}
-
 double RollingResistance::stiffness(double normal_stiffness, double rolling_radius) const {
   return 2.25 * friction * friction * rolling_radius * rolling_radius * normal_stiffness;
 }
@@ -120,72 +104,6 @@ ContactLaw::ContactLaw(const Material& material)
   tangential_ratio_ = 4.0 * tangential_.effective_shear / normal_.effective_young;
 }
 
-namespace {
-
-// Carry the spring into the new tangent plane: project, spin about n, keep its length.
-inline Vec3 carry(const Vec3& v, const Vec3& n, double spin_angle) {
-  const double len2 = norm2(v);
-  if (len2 == 0.0) return v;
-  Vec3 t = v - n * dot(n, v);
-  t += cross(n, t) * spin_angle;
-  const double l2 = norm2(t);
-  return l2 > 0.0 ? t * std::sqrt(len2 / l2) : Vec3{};
-}
-
-}  // namespace
-
-void ContactLaw::evaluate(const ContactKinematics& k, double dt, ContactHistory& hist,
-                          ContactForces& out) const {
-  const Vec3& n = k.normal;
-  // 1. Normal elastic.
-  double fe, kn, en;
-  normal_.evaluate(k.overlap, k.effective_radius, fe, kn, en);
-  // 2. Normal damping, total normal force clipped at zero.
-  const double gamma_n = damping_.coefficient(k.effective_mass, kn);
-  const double vn = dot(k.velocity, n);
-  double fd = -gamma_n * vn;
-  if (fe + fd < 0.0) fd = -fe;
-  // 3. Tangential spring in the carried frame, Coulomb cap (no tangential viscosity: with the
-  //    rotational coupling it destabilises the explicit step; slip and normal damping suffice).
-  const double kt = tangential_ratio_ * kn;  // = 8 G* sqrt(R* d)
-  const Vec3 xi_old = carry(hist.xi, n, k.spin * dt);
-  const Vec3 dxi = k.displacement - n * dot(n, k.displacement);
-  Vec3 xi = xi_old + dxi;
-  Vec3 fs = xi * (-kt);
-  Vec3 ft = fs;
-  const double cap = tangential_.friction * fe;
-  const double ft2 = norm2(ft);
-  out.sliding = ft2 > cap * cap;
-  if (out.sliding) {
-    ft = ft2 > 0.0 ? ft * (cap / std::sqrt(ft2)) : Vec3{};
-    fs = ft;
-    xi = ft * (-1.0 / kt);
-  }
-  const double et = 0.5 * kt * norm2(xi);
-  out.force = n * (fe + fd) + ft;
-  out.normal_elastic = fe;
-  out.elastic_energy = en + et;
-  if (dt > 0.0) {
-    // Work taken from the bodies by the spring over the step (trapezoid in the spring force).
-    const Vec3 fs_old = xi_old * (-hist.stiffness);
-    const double spring_work = -0.5 * dot(fs_old + fs, dxi);
-    out.friction_work = spring_work - (et - hist.energy);
-    out.damping_work = -0.5 * (hist.damping_force + fd) * dot(k.displacement, n);
-  } else {
-    out.friction_work = 0.0;
-    out.damping_work = 0.0;
-  }
-  hist.xi = xi;
-  hist.stiffness = kt;
-  hist.energy = et;
-  hist.damping_force = fd;
-  if (rolling_.enabled()) {
-    evaluate_rolling(k, dt, fe, kn, hist, out);
-  } else {
-    out.torque = Vec3{};
-  }
-}
-
 void ContactLaw::evaluate_rolling(const ContactKinematics& k, double dt, double fe, double kn,
                                   ContactHistory& hist, ContactForces& out) const {
   // 4. Rolling: elastic-plastic spring on the carried rolling angle, dashpot below the cap.
@@ -194,7 +112,7 @@ void ContactLaw::evaluate_rolling(const ContactKinematics& k, double dt, double 
   const double kr = rolling_.stiffness(kn, k.rolling_radius);
   const Vec3 omega_r = k.angular_velocity - n * dot(n, k.angular_velocity);
   const Vec3 theta_old = hist.rolling_angle;
-  Vec3 theta = carry(theta_old, n, k.spin * dt) + omega_r * dt;
+  Vec3 theta = detail::carry_spring(theta_old, n, k.spin * dt) + omega_r * dt;
   Vec3 ms = theta * (-kr);
   Vec3 md = omega_r * (-rolling_.coefficient(k.rolling_inertia, kr));
   // The cap bounds the whole couple: a grain rolling onto a contact would otherwise get the

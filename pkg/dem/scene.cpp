@@ -110,7 +110,8 @@ DemScene::DemScene(std::vector<PolyEllipsoid> shapes, const std::vector<Vec3>& c
     const Vec3 moments = s.principal_moments() * material_.density;
     inv_inertia_[i] = {1.0 / moments.x, 1.0 / moments.y, 1.0 / moments.z};
     isotropic_[i] = (moments.z - moments.x) <= 1e-12 * moments.z;
-    sphere_[i] = isotropic_[i] && s.kind() == ShapeKind::Sphere;
+    const Vec3& c = s.centroid();
+    sphere_[i] = isotropic_[i] && s.kind() == ShapeKind::Sphere && c.x == 0.0 && c.y == 0.0 && c.z == 0.0;
     centroid_local_[i] = s.centroid();
     principal_in_shape_[i] = Quat::from_matrix(s.principal_axes());
     bound_[i] = s.bounding_radius();
@@ -123,6 +124,7 @@ DemScene::DemScene(std::vector<PolyEllipsoid> shapes, const std::vector<Vec3>& c
     q_shape_[i] = q;
     q_principal_[i] = (q * principal_in_shape_[i]).normalized();
   }
+  spheres_only_ = std::all_of(sphere_.begin(), sphere_.end(), [](unsigned char s) { return s != 0; });
   // Hertz estimate for beds under gravity: the smallest particle at the floor of a box carries
   // about p (2 r)^2, p = rho |g| V / A; its tangential-rotational mode (k_t ~ k_n, effective
   // mass m / 3.5 for a sphere) then oscillates at omega = sqrt(3.5 k_n / m). Soft materials
@@ -166,6 +168,7 @@ DemScene::DemScene(std::vector<PolyEllipsoid> shapes, const std::vector<Vec3>& c
   const std::size_t nw = container_.walls.size();
   wall_state_.assign(n * nw, PairState{});
   wall_out_.assign(n * nw, ContactOutput{});
+  wall_clear_.assign(n * nw, -std::numeric_limits<double>::infinity());
   for (std::size_t i = 0; i < n; ++i) update_derived(i);
   rebuild();
   compute_forces(0.0);
@@ -353,7 +356,8 @@ void DemScene::validate_state() const {
   const Vec3& hi = container_.hi;
   const char* axis = "xyz";
   for (std::size_t i = 0; i < size(); ++i) {
-    const Aabb box = shape_[i].aabb(pos_[i] - q_shape_[i].rotate(centroid_local_[i]), q_shape_[i]);
+    const Quat q = shape_orientation(i);
+    const Aabb box = shape_[i].aabb(pos_[i] - q.rotate(centroid_local_[i]), q);
     for (int k = 0; k < 2; ++k) {
       if (box.hi[k] - box.lo[k] > hi[k] - lo[k]) {
         std::ostringstream msg;
@@ -421,7 +425,8 @@ void DemScene::integrate() {
                              : polyell::angular_velocity(q_principal_[i], ang_mom_[i], inv_i);
     }
     omega_half_[i] = w_half;
-    update_derived(i);
+    if (spheres_only_) origin_[i] = pos_[i];  // centroid at the origin; q_shape_ not kept
+    else update_derived(i);
     double moved = norm(vel_[i]);
     if (sweep_radius_[i] > 0.0) moved += sweep_radius_[i] * norm(w_half);
     moved *= dt;
@@ -437,7 +442,7 @@ void DemScene::rebuild() {
   boxes_.resize(n);
   const long ln = static_cast<long>(n);
   POLYELL_PARALLEL_FOR(threads_)
-  for (long i = 0; i < ln; ++i) boxes_[i] = shape_[i].aabb(origin_[i], q_shape_[i]);
+  for (long i = 0; i < ln; ++i) boxes_[i] = shape_[i].aabb(origin_[i], shape_orientation(std::size_t(i)));
   std::vector<CandidatePair> fresh;
   fresh.reserve(pairs_.size() + n);
   broad_phase_.find_pairs(boxes_.data(), n, 0.5 * margin_, fresh);
@@ -463,6 +468,7 @@ void DemScene::rebuild() {
   pair_state_.swap(state);
   pair_out_.resize(pairs_.size());  // every field read is rewritten by the next contact pass
   build_body_index();
+  build_pair_constants();
   std::fill(sweep_.begin(), sweep_.end(), 0.0);
   need_rebuild_ = false;
   ++stats_.rebuilds;
@@ -504,18 +510,9 @@ long DemScene::step(long n) {
 }
 
 bool DemScene::check_blow_up() {
-  const long n = static_cast<long>(size());
-  const double limit2 = runaway_speed_ * runaway_speed_;
-  long bad = n;
-#ifdef _OPENMP
-#pragma omp parallel for schedule(static) num_threads(threads_) if (threads_ > 1) reduction(min : bad)
-#endif
-  for (long i = 0; i < n; ++i) {
-    const bool finite = is_finite(pos_[i]) && is_finite(vel_[i]) && is_finite(force_[i]) &&
-                        is_finite(ang_mom_[i]) && std::isfinite(q_principal_[i].w);
-    if (!finite || norm2(vel_[i]) > limit2) bad = std::min(bad, i);
-  }
-  if (bad == n) return false;
+  // The last contact pass checked each body as it finished it (finish_body): runaway_.
+  const long bad = runaway_;
+  if (bad >= static_cast<long>(size())) return false;
   std::ostringstream msg;
   const bool finite = is_finite(pos_[bad]) && is_finite(vel_[bad]) && is_finite(force_[bad]);
   msg << "blow_up: particle " << bad << (finite ? " exceeds the runaway speed " : " is not finite ")
@@ -623,6 +620,8 @@ void DemScene::after_edit(const std::vector<unsigned char>& moved) {
         blocked_[i] ? Vec3{} : polyell::angular_velocity(q_principal_[i], w[i], inv_inertia_[i]);
   }
   const std::size_t nw = container_.walls.size();
+  // Positions may have jumped without travel: no wall clearance holds any more.
+  std::fill(wall_clear_.begin(), wall_clear_.end(), -std::numeric_limits<double>::infinity());
   for (std::size_t p = 0; p < pairs_.size(); ++p)
     if (moved[pairs_[p].i] || moved[pairs_[p].j]) pair_state_[p] = PairState{};
   for (std::size_t i = 0; i < n; ++i)
@@ -669,7 +668,7 @@ void DemScene::set_orientations(const std::vector<Quat>& orientations) {
   std::vector<unsigned char> moved(size(), 0);
   for (std::size_t i = 0; i < size(); ++i) {
     q[i] = validated_orientation(orientations[i], ("orientation of particle " + std::to_string(i)).c_str());
-    const Quat& o = q_shape_[i];
+    const Quat o = shape_orientation(i);
     moved[i] = std::fabs(std::fabs(q[i].w * o.w + q[i].x * o.x + q[i].y * o.y + q[i].z * o.z) - 1.0) > 1e-15;
   }
   for (std::size_t i = 0; i < size(); ++i)

@@ -153,7 +153,7 @@ class DemScene {
 
   // State (on-step estimates at time()).
   const Vec3& centroid(std::size_t i) const { return pos_[i]; }
-  const Quat& orientation(std::size_t i) const { return q_shape_[i]; }
+  Quat orientation(std::size_t i) const { return shape_orientation(i); }
   Vec3 velocity(std::size_t i) const;
   Vec3 angular_velocity(std::size_t i) const;
   // Edits (e.g. from a YADE bridge). Each revalidates, resets the tangential history of the
@@ -197,19 +197,30 @@ class DemScene {
   void validate_state() const;
   void integrate();
   void update_derived(std::size_t i);
+  /// Shape -> world rotation. In a scene of spheres only q_shape_ is not kept per step (no
+  /// contact reads it): it is formed here, by update_derived()'s expression, when asked.
+  Quat shape_orientation(std::size_t i) const {
+    return spheres_only_ ? q_principal_[i] * principal_in_shape_[i].conjugate() : q_shape_[i];
+  }
   void rebuild();
   void compute_forces(double dt_advance);
   void pair_contact(std::size_t p, double dt_advance);
   void wall_contacts(std::size_t i, double dt_advance);
   struct Tally;  // sums of one contact pass (scene_forces.cpp)
   void gather(double dt_advance);
-  void finish_body(std::size_t i, Vec3 force, Vec3 torque, double dt_advance);
+  bool finish_body(std::size_t i, Vec3 force, Vec3 torque, double dt_advance);
   void contact_pass_serial(double dt_advance, Tally& sum, double& local);
   void release(PairState& state, ContactOutput& out, double dt_advance) const;
+  /// Released with nothing left to book: release() would return at once.
+  static bool quiet(const PairState& s, const ContactOutput& o) {
+    return !s.active && !o.active && o.iterations < 0 && o.friction_work == 0.0;
+  }
   bool check_blow_up();
+  bool runaway(std::size_t i) const;
   void reset_history_of_moved(const std::vector<unsigned char>& moved);
   void after_edit(const std::vector<unsigned char>& moved);
   void build_body_index();
+  void build_pair_constants();
   void change_dt(double dt);
   double contact_stability_dt(std::string* culprit) const;
   double mean_contact_force() const;
@@ -235,6 +246,7 @@ class DemScene {
   std::vector<Quat> principal_in_shape_;  // principal -> shape
   std::vector<unsigned char> isotropic_, blocked_;
   std::vector<unsigned char> sphere_;  // sphere shape: analytic contacts (bound_ is its radius)
+  bool spheres_only_ = false;          // every body a sphere: see shape_orientation()
 
   // State: x, q at t; v, L at t - dt/2 (after a step: t + dt, t + dt/2).
   std::vector<Vec3> pos_, vel_, ang_mom_;
@@ -258,6 +270,13 @@ class DemScene {
   std::vector<std::uint32_t> body_start_, body_entries_;  // CSR: 2 * pair + (body is B)
   std::vector<PairState> wall_state_;                     // n x walls
   std::vector<ContactOutput> wall_out_;
+  // Wall clearance certificate (n x walls): while travel_[i] < wall_clear_[i * nw + w] the body
+  // has not moved far enough to reach wall w, whose contact is released and quiet (no output
+  // to book), so the wall is skipped; -inf: no certificate.
+  std::vector<double> wall_clear_;
+  // Per candidate pair, rebuilt with the list: m* = m_A m_B / (m_A + m_B) and, for two
+  // spheres, R* (their contact's effective radius is a constant of the pair).
+  std::vector<double> pair_mass_, pair_radius_;
   bool need_rebuild_ = true;
 
   // Bookkeeping.
@@ -267,6 +286,8 @@ class DemScene {
   double elastic_ = 0.0;
   double energy_reference_ = 0.0, energy_scale_ = 0.0;  // runaway-energy check, J
   std::size_t active_contacts_ = 0;
+  long runaway_ = 0;  // lowest body found not finite or above the runaway speed by the last
+                      // contact pass; size(): none
   StopReason stop_reason_ = StopReason::None;
   std::string stop_message_;
   SceneStats stats_;

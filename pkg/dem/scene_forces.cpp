@@ -36,8 +36,20 @@ inline double sign(double x) { return x > 0.0 ? 1.0 : (x < 0.0 ? -1.0 : 0.0); }
 
 }  // namespace
 
+void DemScene::build_pair_constants() {
+  pair_mass_.resize(pairs_.size());
+  pair_radius_.resize(pairs_.size());
+  for (std::size_t p = 0; p < pairs_.size(); ++p) {
+    const std::uint32_t i = pairs_[p].i, j = pairs_[p].j;
+    pair_mass_[p] = mass_[i] * mass_[j] / (mass_[i] + mass_[j]);
+    pair_radius_[p] = sphere_[i] && sphere_[j]
+                          ? effective_radius(bound_[i], bound_[j], 1e-6 * std::min(bound_[i], bound_[j]))
+                          : 0.0;
+  }
+}
+
 void DemScene::release(PairState& state, ContactOutput& out, double dt_advance) const {
-  if (!state.active && !out.active && out.iterations < 0 && out.friction_work == 0.0) return;
+  if (quiet(state, out)) return;
   // The springs' energy is lost when the contact opens (it vanishes with k_t, k_r as d -> 0).
   const double stored = state.active ? state.history.stored_energy() : 0.0;
   if (state.active) {
@@ -104,8 +116,9 @@ void DemScene::pair_contact(std::size_t p, double dt_advance) {
   k.overlap = r.depth;
   k.normal = r.normal;
   k.effective_radius =
-      effective_radius(r.radius_a, r.radius_b, 1e-6 * std::min(bound_[i], bound_[j]));
-  k.effective_mass = mass_[i] * mass_[j] / (mass_[i] + mass_[j]);
+      spheres ? pair_radius_[p]
+              : effective_radius(r.radius_a, r.radius_b, 1e-6 * std::min(bound_[i], bound_[j]));
+  k.effective_mass = pair_mass_[p];
   k.velocity = (vel_[j] + cross(omega_half_[j], arm_b)) - (vel_[i] + cross(omega_half_[i], arm_a));
   k.displacement = k.velocity * dt_advance;
   k.spin = 0.5 * dot(omega_half_[i] + omega_half_[j], r.normal);
@@ -135,12 +148,22 @@ void DemScene::pair_contact(std::size_t p, double dt_advance) {
 
 void DemScene::wall_contacts(std::size_t i, double dt_advance) {
   const std::size_t nw = container_.walls.size();
+  const double travel = travel_[i];
   for (std::size_t w = 0; w < nw; ++w) {
+    double& clear = wall_clear_[i * nw + w];
+    if (travel < clear) continue;  // still out of reach: released and quiet, nothing to do
     const Wall& wall = container_.walls[w];
     PairState& st = wall_state_[i * nw + w];
     ContactOutput& o = wall_out_[i * nw + w];
-    if (dot(origin_[i] - wall.point, wall.normal) >= bound_[i]) {
+    const double height = dot(origin_[i] - wall.point, wall.normal);
+    if (height >= bound_[i]) {
       release(st, o, dt_advance);
+      // The origin moves at most 1.05 x the travel bound (as for the pair certificates); the
+      // wall cannot be reached before the body has travelled 0.9 x the gap, which stays far
+      // above the rounding of the travel sum for gaps above 1e-4 bound. Certified only once
+      // release() has nothing left to book (its next calls would return at once).
+      const double gap = height - bound_[i];
+      if (gap > 1e-4 * bound_[i] && o.friction_work == 0.0) clear = travel + 0.9 * gap;
       continue;
     }
     const ContactResult r =
@@ -185,7 +208,14 @@ void DemScene::wall_contacts(std::size_t i, double dt_advance) {
   }
 }
 
-void DemScene::finish_body(std::size_t i, Vec3 f, Vec3 t, double dt_advance) {
+inline bool DemScene::runaway(std::size_t i) const {
+  // Not finite, or faster than the runaway speed (check_blow_up() reports it).
+  const bool finite = is_finite(pos_[i]) && is_finite(vel_[i]) && is_finite(force_[i]) &&
+                      is_finite(ang_mom_[i]) && std::isfinite(q_principal_[i].w);
+  return !finite || norm2(vel_[i]) > runaway_speed_ * runaway_speed_;
+}
+
+bool DemScene::finish_body(std::size_t i, Vec3 f, Vec3 t, double dt_advance) {
   resultant_[i] = f;
   if (blocked_[i]) t = Vec3{};
   const double lambda = material_.local_damping;
@@ -209,12 +239,16 @@ void DemScene::finish_body(std::size_t i, Vec3 f, Vec3 t, double dt_advance) {
   }
   force_[i] = f;
   torque_[i] = t;
+  return runaway(i);  // the blow-up check, while the body is in cache
 }
 
 void DemScene::gather(double dt_advance) {
   const long n = static_cast<long>(size());
   const std::size_t nw = container_.walls.size();
-  POLYELL_PARALLEL_FOR(threads_)
+  long bad = n;
+#ifdef _OPENMP
+#pragma omp parallel for schedule(static) num_threads(threads_) if (threads_ > 1) reduction(min : bad)
+#endif
   for (long i = 0; i < n; ++i) {
     Vec3 f = options_.gravity * mass_[i], t;
     for (std::uint32_t e = body_start_[i]; e < body_start_[i + 1]; ++e) {
@@ -235,8 +269,9 @@ void DemScene::gather(double dt_advance) {
       f -= o.force;
       t += o.torque_a;
     }
-    finish_body(std::size_t(i), f, t, dt_advance);
+    if (finish_body(std::size_t(i), f, t, dt_advance)) bad = std::min(bad, i);
   }
+  runaway_ = bad;
 }
 
 namespace {
@@ -296,21 +331,25 @@ void DemScene::contact_pass_serial(double dt_advance, Tally& sum, double& local)
   pairs.flush();
   ChunkedTotal<Tally> walls;
   ChunkedTotal<double> work;
+  std::size_t bad = n;
   for (std::size_t i = 0; i < n; ++i) {
     Vec3 f = resultant_[i], t = torque_[i];
     if (nw > 0) wall_contacts(i, dt_advance);
     for (std::size_t w = 0; w < nw; ++w) {
-      const ContactOutput& o = wall_out_[i * nw + w];
       walls.next(i * nw + w);
+      // A wall certified out of reach has a quiet output: it would add +0 and no counts.
+      if (travel_[i] < wall_clear_[i * nw + w]) continue;
+      const ContactOutput& o = wall_out_[i * nw + w];
       tally(o, walls.part);
       if (!o.active) continue;
       f -= o.force;
       t += o.torque_a;
     }
-    finish_body(i, f, t, dt_advance);
+    if (finish_body(i, f, t, dt_advance) && bad == n) bad = i;
     work.next(i);
     work.part += local_work_[i];
   }
+  runaway_ = long(bad);
   walls.flush();
   work.flush();
   sum = pairs.total;

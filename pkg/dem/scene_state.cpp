@@ -4,9 +4,10 @@
 // Saved: everything a step reads that is not a function of the constructor's inputs — the
 // leap-frog state (x, q at t; v, L at t - dt/2), the forces at t, the Verlet bookkeeping, the
 // candidate pairs with their warm-start normals, tangential and rolling springs and separation
-// certificates, the wall contacts, the last contact outputs, time, step, dt, energies and
-// statistics. Not saved, rebuilt: the per-body pair index (a function of the pair list) and
-// the shape-frame pose (a function of the principal-frame one). The constants the dynamics
+// certificates, the wall contacts and their clearance certificates, the last contact outputs,
+// time, step, dt, energies and statistics. Not saved, rebuilt: the per-body pair index and the
+// per-pair constants (m*, R* of sphere pairs), functions of the pair list, and the shape-frame
+// pose (a function of the principal-frame one). The constants the dynamics
 // depend on (particle count and semi-axes, material, container, gravity, Verlet margin) are
 // saved too and must match the receiving scene, so a snapshot cannot be restored into a
 // different experiment. The thread count is not part of it: results do not depend on it.
@@ -20,7 +21,8 @@ namespace polyell {
 namespace {
 
 constexpr const char* kKind = "DemScene";
-constexpr std::uint32_t kVersion = 2;  // 2: rolling resistance (material and springs)
+// 2: rolling resistance (material and springs); 3: wall clearance certificates.
+constexpr std::uint32_t kVersion = 3;
 
 void put_cache(SnapshotWriter& w, const ContactCache& c) {
   w.put(c.normal);
@@ -152,6 +154,7 @@ std::string DemScene::save_state() const {
   w.put_all(pair_out_, put_output);
   w.put_all(wall_state_, put_pair_state);
   w.put_all(wall_out_, put_output);
+  w.put_all(wall_clear_);
   w.put(need_rebuild_);
 
   w.section("bookkeeping");
@@ -242,6 +245,8 @@ void DemScene::load_state(const std::string& snapshot) {
   r.get_all(pair_out, np, get_output);
   r.get_all(wall_state, n * container_.walls.size(), get_pair_state);
   r.get_all(wall_out, n * container_.walls.size(), get_output);
+  std::vector<double> wall_clear;
+  r.get_all(wall_clear, n * container_.walls.size(), real);
   const bool need_rebuild = r.get_bool();
 
   r.section("bookkeeping");
@@ -293,6 +298,7 @@ void DemScene::load_state(const std::string& snapshot) {
   pair_out_.swap(pair_out);
   wall_state_.swap(wall_state);
   wall_out_.swap(wall_out);
+  wall_clear_.swap(wall_clear);
   need_rebuild_ = need_rebuild;
   dissipated_ = dissipated;
   elastic_ = elastic;
@@ -305,6 +311,7 @@ void DemScene::load_state(const std::string& snapshot) {
   stats_ = stats;
   for (std::size_t i = 0; i < n; ++i) update_derived(i);
   build_body_index();
+  build_pair_constants();
 }
 
 }  // namespace polyell
