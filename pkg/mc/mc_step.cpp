@@ -75,13 +75,24 @@ void MonteCarloPacking::update_poses() {
 #pragma omp parallel for schedule(static) num_threads(thread_count()) if (parallel(n))
   for (long i = 0; i < n; ++i) {
     const Mat3 r = quat_[i].to_matrix();
-    const Vec3 o = centroid_[i] - r * shapes_[i].centroid();
     rot_[i] = r;
+    Aabb& box = aabb_[i];
+    if (sphere_[i]) {
+      // Centred, and m I^-1 isotropic: the box and the mobility do not depend on q.
+      const Vec3 o = centroid_[i];
+      origin_[i] = o;
+      if (rotation) mobility_[i] = inv_inertia_local_[i];
+      for (int k = 0; k < 3; ++k) {
+        box.hi[k] = o[k] + bound_[i];
+        box.lo[k] = o[k] - bound_[i];
+      }
+      continue;
+    }
+    const Vec3 o = centroid_[i] - r * shapes_[i].centroid();
     origin_[i] = o;
     if (rotation) mobility_[i] = r * inv_inertia_local_[i] * r.transposed();
     // PolyEllipsoid::aabb inlined: world axis e_k in the shape frame is row k of R.
     const std::array<double, 6>& a = shapes_[i].semi_axes();
-    Aabb& box = aabb_[i];
     for (int k = 0; k < 3; ++k) {
       const Vec3 e{r(k, 0), r(k, 1), r(k, 2)};
       box.hi[k] = o[k] + support_local(a, e);
@@ -197,8 +208,6 @@ bool MonteCarloPacking::separated(const Pair& p, const Vec3& offset) const {
   const double reach = bound_[p.i] + bound_[p.j];
   const double d2 = norm2(d);
   if (d2 > reach * reach) return true;
-  // Two spheres: the bounding spheres are exact, and the analytic kernel is cheaper than a plane.
-  if (sphere_[p.i] & sphere_[p.j]) return false;
   // The cached normal (the last query's), else the line between the origins: the kernel's
   // cache is left as it is, so a first query still takes the kernel's global search.
   Vec3 n;
@@ -222,14 +231,30 @@ void MonteCarloPacking::evaluate_pairs() {
     slot.overlapping = false;
     slot.relative = 0.0;
     const Vec3 off = image_offset(p.shift);
+    if (sphere_[p.i] & sphere_[p.j]) {
+      // Two spheres: the centre distance decides, contact()'s own analytic path gives the
+      // depth, and the move has no rotation (the normal passes through both centres).
+      const Vec3 d = origin_[p.j] + off - origin_[p.i];
+      const double reach = bound_[p.i] + bound_[p.j];
+      if (norm2(d) > reach * reach) continue;
+      const ContactResult r = sphere_sphere_contact(bound_[p.i], origin_[p.i], bound_[p.j],
+                                                    origin_[p.j] + off, &p.cache);
+      if (!(std::isfinite(r.depth) && r.depth > 0.0 && is_finite(r.normal))) continue;
+      double wi, wj;
+      weights(p.i, p.j, wi, wj);
+      const Vec3 delta = r.normal * (-r.depth);
+      McPairMove& mv = moves_[k];
+      mv.ti = delta * wi;
+      mv.tj = delta * (-wj);
+      mv.ri = Vec3{};
+      mv.rj = Vec3{};
+      slot.relative = r.depth / (radius_[p.i] + radius_[p.j]);
+      slot.overlapping = true;
+      continue;
+    }
     if (separated(p, off)) continue;
-    // Two spheres: contact()'s own analytic path, without its dispatch and shape reads.
-    const ContactResult r =
-        sphere_[p.i] & sphere_[p.j]
-            ? sphere_sphere_contact(bound_[p.i], origin_[p.i], bound_[p.j], origin_[p.j] + off,
-                                    &p.cache)
-            : contact(shapes_[p.i], origin_[p.i], quat_[p.i], shapes_[p.j], origin_[p.j] + off,
-                      quat_[p.j], &p.cache, opt_.contact);
+    const ContactResult r = contact(shapes_[p.i], origin_[p.i], quat_[p.i], shapes_[p.j],
+                                    origin_[p.j] + off, quat_[p.j], &p.cache, opt_.contact);
     // A non-finite answer (never expected) is dropped rather than poisoning the packing.
     if (!(std::isfinite(r.depth) && r.depth > 0.0 && is_finite(r.normal) &&
           is_finite(r.point_a) && is_finite(r.point_b)))
@@ -297,7 +322,7 @@ void MonteCarloPacking::apply_move(std::size_t i, Vec3 t, Vec3 r, int count) {
   if (opt_.combine == McCombine::Average) scale /= count;
   t *= scale;
   centroid_[i] += t;
-  if (!opt_.rotation) return;
+  if (!opt_.rotation || (sphere_[i] && r.x == 0.0 && r.y == 0.0 && r.z == 0.0)) return;
   r *= scale;
   double angle = norm(r);
   if (angle > opt_.max_rotation) {
