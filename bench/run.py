@@ -290,12 +290,15 @@ def section_scaling(ctx):
             before = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
             scene = _core.DemScene(semi, x, q, mat, _core.Container(lo, hi), threads=1)
             warmup = settle(scene)
+            c0 = time.process_time()
             _, wall = timed(scene.step, ctx.scaling_steps)
+            cpu = time.process_time() - c0
             after = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
             n_contacts = len(scene.contacts()["i"])
             row = {"shape": shape, "n": n, "threads": 1, "settling_steps": warmup,
                    "contacts_per_particle": n_contacts / n,
                    "us_per_particle_step": 1e6 * wall / (ctx.scaling_steps * n),
+                   "cpu_us_per_particle_step": 1e6 * cpu / (ctx.scaling_steps * n),
                    "peak_rss_growth_bytes_per_particle": max(after - before, 0) * 1024 / n}
             if n == ctx.scaling_sizes[min(1, len(ctx.scaling_sizes) - 1)]:
                 runs = []
@@ -311,7 +314,8 @@ def section_scaling(ctx):
             del scene
     # Exponent of cost per particle-step against n (0 = flat, O(n) total).
     for shape in ("sphere", "carrot"):
-        pts = [(r["n"], r["us_per_particle_step"]) for r in rows if r["shape"] == shape]
+        pts = [(r["n"], r["cpu_us_per_particle_step"]) for r in rows
+               if r["shape"] == shape and "n" in r]
         if len(pts) >= 2:
             ln = np.log([p[0] for p in pts])
             lc = np.log([p[1] for p in pts])
