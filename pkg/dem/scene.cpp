@@ -8,6 +8,7 @@
 #include <limits>
 #include <sstream>
 #include <stdexcept>
+#include <utility>
 
 #include "dem/parallel.hpp"
 #include "dem/rigid_rotation.hpp"
@@ -52,7 +53,8 @@ void check_count(std::size_t got, std::size_t n, const char* what) {
 
 DemScene::DemScene(std::vector<PolyEllipsoid> shapes, const std::vector<Vec3>& centroids,
                    const std::vector<Quat>& orientations, const Material& material,
-                   const Container& container, const SceneOptions& options)
+                   const Container& container, const SceneOptions& options,
+                   const std::vector<std::size_t>* order)
     : shape_(std::move(shapes)),
       material_(material),
       law_(material),
@@ -75,6 +77,27 @@ DemScene::DemScene(std::vector<PolyEllipsoid> shapes, const std::vector<Vec3>& c
   threads_ = options_.threads > 0 ? options_.threads : default_thread_count();
   contact_options_.tolerance = 1e-9;  // normal to ~1e-9 rad: depth error ~1e-18 L
 
+  // Poses are validated in the user's order (the first bad one is named), then the bodies are
+  // renumbered into the storage order (see size()).
+  std::vector<Quat> user_q(n);
+  for (std::size_t u = 0; u < n; ++u) {
+    const std::string which = "particle " + std::to_string(u);
+    user_q[u] = validate_pose(centroids[u], orientations[u], which.c_str());
+  }
+  if (order) {  // a snapshot's order (load_state), already checked to be a permutation
+    user_of_ = *order;
+    internal_of_.resize(n);
+    for (std::size_t k = 0; k < n; ++k) internal_of_[user_of_[k]] = k;
+  } else {
+    build_order(centroids);
+  }
+  {
+    std::vector<PolyEllipsoid> sorted;
+    sorted.reserve(n);
+    for (std::size_t k = 0; k < n; ++k) sorted.push_back(std::move(shape_[user_of_[k]]));
+    shape_ = std::move(sorted);
+  }
+
   mass_.resize(n);
   inv_mass_.resize(n);
   bound_.resize(n);
@@ -85,7 +108,8 @@ DemScene::DemScene(std::vector<PolyEllipsoid> shapes, const std::vector<Vec3>& c
   isotropic_.resize(n);
   sphere_.resize(n);
   blocked_.assign(n, 0);
-  pos_ = centroids;
+  pos_.resize(n);
+  for (std::size_t k = 0; k < n; ++k) pos_[k] = centroids[user_of_[k]];
   vel_.assign(n, Vec3{});
   ang_mom_.assign(n, Vec3{});
   q_principal_.resize(n);
@@ -119,8 +143,7 @@ DemScene::DemScene(std::vector<PolyEllipsoid> shapes, const std::vector<Vec3>& c
     sweep_radius_[i] = s.kind() == ShapeKind::Sphere ? 0.0 : s.bounding_radius() + norm(s.centroid());
     bounds[i] = bound_[i];
     dt_crit_ = std::min(dt_crit_, material_.rayleigh_time(s.min_semi_axis()));
-    const std::string which = "particle " + std::to_string(i);
-    const Quat q = validate_pose(centroids[i], orientations[i], which.c_str());
+    const Quat q = user_q[user_of_[i]];
     q_shape_[i] = q;
     q_principal_[i] = (q * principal_in_shape_[i]).normalized();
   }
@@ -190,6 +213,49 @@ DemScene::DemScene(std::vector<PolyEllipsoid> shapes, const std::vector<Vec3>& c
     ++stats_.dt_reductions;
   }
   reset_energy_reference();
+}
+
+namespace {
+
+// The bits of v (< 2^10) spread to every third bit.
+std::uint32_t spread_bits(std::uint32_t v) {
+  v &= 0x3ffu;
+  v = (v | (v << 16)) & 0x030000ffu;
+  v = (v | (v << 8)) & 0x0300f00fu;
+  v = (v | (v << 4)) & 0x030c30c3u;
+  v = (v | (v << 2)) & 0x09249249u;
+  return v;
+}
+
+}  // namespace
+
+void DemScene::build_order(const std::vector<Vec3>& centroids) {
+  const std::size_t n = centroids.size();
+  Vec3 lo = centroids[0], hi = centroids[0];
+  for (const Vec3& c : centroids)
+    for (int a = 0; a < 3; ++a) {
+      lo[a] = std::min(lo[a], c[a]);
+      hi[a] = std::max(hi[a], c[a]);
+    }
+  constexpr double cells = 1024.0;  // 10 bits per axis
+  std::vector<std::pair<std::uint32_t, std::size_t>> key(n);
+  for (std::size_t u = 0; u < n; ++u) {
+    std::uint32_t code = 0;
+    for (int a = 0; a < 3; ++a) {
+      const double span = hi[a] - lo[a];
+      double cell = span > 0.0 ? (centroids[u][a] - lo[a]) / span * cells : 0.0;
+      cell = std::min(cells - 1.0, std::max(0.0, std::floor(cell)));
+      code |= spread_bits(std::uint32_t(cell)) << a;
+    }
+    key[u] = {code, u};
+  }
+  std::sort(key.begin(), key.end());  // (code, user id): unique keys, a deterministic order
+  user_of_.resize(n);
+  internal_of_.resize(n);
+  for (std::size_t k = 0; k < n; ++k) {
+    user_of_[k] = key[k].second;
+    internal_of_[key[k].second] = k;
+  }
 }
 
 void DemScene::reset_energy_reference() {
@@ -300,9 +366,13 @@ double DemScene::contact_stability_dt(std::string* culprit) const {
   if (!(worst > 0.0)) return std::numeric_limits<double>::infinity();
   if (culprit != nullptr) {
     std::ostringstream o;
-    o << "the contact of particle " << worst_i;
-    if (worst_j >= 0) o << " and particle " << worst_j;
-    else o << " and wall " << (-1 - worst_j);
+    const long ui = user_id(std::size_t(worst_i));
+    if (worst_j >= 0) {
+      const long uj = user_id(std::size_t(worst_j));
+      o << "the contact of particle " << std::min(ui, uj) << " and particle " << std::max(ui, uj);
+    } else {
+      o << "the contact of particle " << ui << " and wall " << (-1 - worst_j);
+    }
     o << " (overlap " << worst_depth << " m, normal stiffness " << worst_kn << " N/m";
     if (worst_rolling) o << "; its rolling spring is the stiffest mode";
     o << ")";
@@ -333,15 +403,15 @@ bool DemScene::check_guards() {
       std::size_t hot = 0;
       double hot_e = -1.0;
       for (std::size_t i = 0; i < size(); ++i) {
-        const double ek = 0.5 * mass_[i] * norm2(velocity(i));
+        const double ek = 0.5 * mass_[i] * norm2(body_velocity(i));
         if (ek > hot_e) hot_e = ek, hot = i;
       }
       std::ostringstream msg;
       msg << "blow_up: runaway energy: the total energy rose by " << gain << " J ("
           << gain / energy_scale_ << " x the " << energy_scale_ << " J available at the start) by step "
-          << iteration_ << " (t = " << time_ << " s); most energetic particle " << hot
-          << ": position " << vec_text(pos_[hot]) << ", velocity " << vec_text(velocity(hot))
-          << ", angular velocity " << vec_text(angular_velocity(hot));
+          << iteration_ << " (t = " << time_ << " s); most energetic particle " << user_id(hot)
+          << ": position " << vec_text(pos_[hot]) << ", velocity " << vec_text(body_velocity(hot))
+          << ", angular velocity " << vec_text(body_angular_velocity(hot));
       stop_reason_ = StopReason::BlowUp;
       stop_message_ = msg.str();
       return true;
@@ -355,13 +425,14 @@ void DemScene::validate_state() const {
   const Vec3& lo = container_.lo;
   const Vec3& hi = container_.hi;
   const char* axis = "xyz";
-  for (std::size_t i = 0; i < size(); ++i) {
+  for (std::size_t u = 0; u < size(); ++u) {  // in user order: the first bad one is named
+    const std::size_t i = internal_of_[u];
     const Quat q = shape_orientation(i);
     const Aabb box = shape_[i].aabb(pos_[i] - q.rotate(centroid_local_[i]), q);
     for (int k = 0; k < 2; ++k) {
       if (box.hi[k] - box.lo[k] > hi[k] - lo[k]) {
         std::ostringstream msg;
-        msg << "particle " << i << " (extent " << box.hi[k] - box.lo[k] << " m along "
+        msg << "particle " << u << " (extent " << box.hi[k] - box.lo[k] << " m along "
             << axis[k] << ") cannot fit the container width " << hi[k] - lo[k] << " m";
         reject(msg.str());
       }
@@ -369,7 +440,7 @@ void DemScene::validate_state() const {
     const Vec3& c = pos_[i];
     if (c.x < lo.x || c.x > hi.x || c.y < lo.y || c.y > hi.y || c.z < lo.z) {
       std::ostringstream msg;
-      msg << "particle " << i << " centroid " << vec_text(c) << " is outside the container "
+      msg << "particle " << u << " centroid " << vec_text(c) << " is outside the container "
           << vec_text(lo) << " - " << vec_text(hi) << " (open top)";
       reject(msg.str());
     }
@@ -392,11 +463,11 @@ void DemScene::set_dt(double dt) {
   if (stop_reason_ == StopReason::Unstable) stop_reason_ = StopReason::None;  // the user's fix
 }
 
-Vec3 DemScene::velocity(std::size_t i) const {
+Vec3 DemScene::body_velocity(std::size_t i) const {
   return vel_[i] + force_[i] * (inv_mass_[i] * 0.5 * dt_);
 }
 
-Vec3 DemScene::angular_velocity(std::size_t i) const {
+Vec3 DemScene::body_angular_velocity(std::size_t i) const {
   if (blocked_[i]) return {};
   return polyell::angular_velocity(q_principal_[i], ang_mom_[i] + torque_[i] * (0.5 * dt_),
                                    inv_inertia_[i]);
@@ -515,7 +586,7 @@ bool DemScene::check_blow_up() {
   if (bad >= static_cast<long>(size())) return false;
   std::ostringstream msg;
   const bool finite = is_finite(pos_[bad]) && is_finite(vel_[bad]) && is_finite(force_[bad]);
-  msg << "blow_up: particle " << bad << (finite ? " exceeds the runaway speed " : " is not finite ")
+  msg << "blow_up: particle " << user_id(std::size_t(bad)) << (finite ? " exceeds the runaway speed " : " is not finite ")
       << "at step " << iteration_ << " (t = " << time_ << " s): position " << vec_text(pos_[bad])
       << ", velocity " << vec_text(vel_[bad]) << " (|v| = " << norm(vel_[bad])
       << " m/s, limit " << runaway_speed_ << "), force " << vec_text(force_[bad]);
@@ -534,7 +605,7 @@ StopReason DemScene::run_to_rest(const RestCriterion& c) {
     reject("moving_fraction must be in [0, 1), got " + std::to_string(c.moving_fraction));
   const auto moving_below_limit = [&](double limit) {
     std::size_t moving = 0;
-    for (std::size_t i = 0; i < size(); ++i) moving += norm(velocity(i)) >= limit;
+    for (std::size_t i = 0; i < size(); ++i) moving += norm(body_velocity(i)) >= limit;
     return double(moving) <= c.moving_fraction * double(size());
   };
   double speed = c.max_speed;
@@ -563,7 +634,7 @@ StopReason DemScene::run_to_rest(const RestCriterion& c) {
 
 double DemScene::max_speed() const {
   double m = 0.0;
-  for (std::size_t i = 0; i < size(); ++i) m = std::max(m, norm2(velocity(i)));
+  for (std::size_t i = 0; i < size(); ++i) m = std::max(m, norm2(body_velocity(i)));
   return std::sqrt(m);
 }
 
@@ -579,7 +650,7 @@ EnergyBudget DemScene::energy() const {
   EnergyBudget e = dissipated_;
   e.elastic = elastic_;
   for (std::size_t i = 0; i < size(); ++i) {
-    e.kinetic += 0.5 * mass_[i] * norm2(velocity(i));
+    e.kinetic += 0.5 * mass_[i] * norm2(body_velocity(i));
     if (!blocked_[i])
       e.kinetic += rotational_energy(q_principal_[i], ang_mom_[i] + torque_[i] * (0.5 * dt_),
                                      inv_inertia_[i]);
@@ -594,14 +665,19 @@ std::vector<ContactRecord> DemScene::contacts() const {
   for (std::size_t p = 0; p < pairs_.size(); ++p) {
     const ContactOutput& o = pair_out_[p];
     if (!o.active) continue;
-    out.push_back({long(pairs_[p].i), long(pairs_[p].j), o.point, o.normal, o.depth, -o.force, o.sliding});
+    const long ui = user_id(pairs_[p].i), uj = user_id(pairs_[p].j);
+    if (ui < uj) out.push_back({ui, uj, o.point, o.normal, o.depth, -o.force, o.sliding});
+    else out.push_back({uj, ui, o.point, -o.normal, o.depth, o.force, o.sliding});
   }
   const std::size_t nw = container_.walls.size();
   for (std::size_t i = 0; i < size(); ++i)
     for (std::size_t k = 0; k < nw; ++k) {
       const ContactOutput& o = wall_out_[i * nw + k];
-      if (o.active) out.push_back({long(i), -1 - long(k), o.point, o.normal, o.depth, -o.force, o.sliding});
+      if (o.active) out.push_back({user_id(i), -1 - long(k), o.point, o.normal, o.depth, -o.force, o.sliding});
     }
+  std::sort(out.begin(), out.end(), [](const ContactRecord& a, const ContactRecord& b) {
+    return a.i != b.i ? a.i < b.i : a.j < b.j;
+  });
   return out;
 }
 
@@ -611,7 +687,7 @@ void DemScene::after_edit(const std::vector<unsigned char>& moved) {
   const std::size_t n = size();
   std::vector<Vec3> v(n), w(n);
   for (std::size_t i = 0; i < n; ++i) {
-    v[i] = velocity(i);
+    v[i] = body_velocity(i);
     w[i] = ang_mom_[i] + torque_[i] * (0.5 * dt_);
   }
   for (std::size_t i = 0; i < n; ++i) {
@@ -647,12 +723,13 @@ void DemScene::after_edit(const std::vector<unsigned char>& moved) {
 void DemScene::set_centroids(const std::vector<Vec3>& centroids) {
   check_count(centroids.size(), size(), "positions");
   std::vector<unsigned char> moved(size(), 0);
-  for (std::size_t i = 0; i < size(); ++i) {
-    validate_finite(centroids[i], ("position of particle " + std::to_string(i)).c_str());
-    moved[i] = centroids[i].x != pos_[i].x || centroids[i].y != pos_[i].y || centroids[i].z != pos_[i].z;
+  for (std::size_t u = 0; u < size(); ++u) {
+    validate_finite(centroids[u], ("position of particle " + std::to_string(u)).c_str());
+    const std::size_t i = internal_of_[u];
+    moved[i] = centroids[u].x != pos_[i].x || centroids[u].y != pos_[i].y || centroids[u].z != pos_[i].z;
   }
   const std::vector<Vec3> previous = pos_;
-  pos_ = centroids;
+  for (std::size_t u = 0; u < size(); ++u) pos_[internal_of_[u]] = centroids[u];
   try {
     validate_state();
   } catch (...) {
@@ -666,8 +743,9 @@ void DemScene::set_orientations(const std::vector<Quat>& orientations) {
   check_count(orientations.size(), size(), "orientations");
   std::vector<Quat> q(size());
   std::vector<unsigned char> moved(size(), 0);
-  for (std::size_t i = 0; i < size(); ++i) {
-    q[i] = validated_orientation(orientations[i], ("orientation of particle " + std::to_string(i)).c_str());
+  for (std::size_t u = 0; u < size(); ++u) {
+    const std::size_t i = internal_of_[u];
+    q[i] = validated_orientation(orientations[u], ("orientation of particle " + std::to_string(u)).c_str());
     const Quat o = shape_orientation(i);
     moved[i] = std::fabs(std::fabs(q[i].w * o.w + q[i].x * o.x + q[i].y * o.y + q[i].z * o.z) - 1.0) > 1e-15;
   }
@@ -678,19 +756,20 @@ void DemScene::set_orientations(const std::vector<Quat>& orientations) {
 
 void DemScene::set_velocities(const std::vector<Vec3>& velocities) {
   check_count(velocities.size(), size(), "velocities");
+  for (std::size_t u = 0; u < size(); ++u)
+    validate_finite(velocities[u], ("velocity of particle " + std::to_string(u)).c_str());
   for (std::size_t i = 0; i < size(); ++i)
-    validate_finite(velocities[i], ("velocity of particle " + std::to_string(i)).c_str());
-  for (std::size_t i = 0; i < size(); ++i) vel_[i] = velocities[i] - force_[i] * (inv_mass_[i] * 0.5 * dt_);
+    vel_[i] = velocities[user_of_[i]] - force_[i] * (inv_mass_[i] * 0.5 * dt_);
   after_edit(std::vector<unsigned char>(size(), 0));
 }
 
 void DemScene::set_angular_velocities(const std::vector<Vec3>& omegas) {
   check_count(omegas.size(), size(), "angular_velocities");
-  for (std::size_t i = 0; i < size(); ++i)
-    validate_finite(omegas[i], ("angular velocity of particle " + std::to_string(i)).c_str());
+  for (std::size_t u = 0; u < size(); ++u)
+    validate_finite(omegas[u], ("angular velocity of particle " + std::to_string(u)).c_str());
   for (std::size_t i = 0; i < size(); ++i) {
     // L = R I R^T omega (principal frame), re-centred to t - dt/2 below.
-    const Vec3 b = q_principal_[i].inverse_rotate(omegas[i]);
+    const Vec3 b = q_principal_[i].inverse_rotate(omegas[user_of_[i]]);
     const Vec3 l = q_principal_[i].rotate({b.x / inv_inertia_[i].x, b.y / inv_inertia_[i].y,
                                            b.z / inv_inertia_[i].z});
     ang_mom_[i] = blocked_[i] ? Vec3{} : l - torque_[i] * (0.5 * dt_);
@@ -698,8 +777,9 @@ void DemScene::set_angular_velocities(const std::vector<Vec3>& omegas) {
   after_edit(std::vector<unsigned char>(size(), 0));
 }
 
-void DemScene::set_rotation_blocked(std::size_t i, bool blocked) {
-  if (i >= size()) reject("particle index " + std::to_string(i) + " out of range");
+void DemScene::set_rotation_blocked(std::size_t user, bool blocked) {
+  if (user >= size()) reject("particle index " + std::to_string(user) + " out of range");
+  const std::size_t i = internal_of_[user];
   blocked_[i] = blocked ? 1 : 0;
   if (blocked) {
     ang_mom_[i] = Vec3{};

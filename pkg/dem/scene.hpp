@@ -104,11 +104,19 @@ class DemScene {
   /// or wider than it).
   DemScene(std::vector<PolyEllipsoid> shapes, const std::vector<Vec3>& centroids,
            const std::vector<Quat>& orientations, const Material& material,
-           const Container& container, const SceneOptions& options = {});
+           const Container& container, const SceneOptions& options = {})
+      : DemScene(std::move(shapes), centroids, orientations, material, container, options,
+                 nullptr) {}
 
+  // Body ids: the public API speaks the user's ids (the constructor's order) throughout. The
+  // scene stores the bodies internally in the Morton (Z-curve) order of their initial
+  // centroids (10 bits per axis over the centroids' bounding box, ties by user id), so that
+  // neighbours in space are neighbours in memory whatever order the user gave: a function of
+  // the constructor's inputs only. Every per-body accessor, edit, contact record and message
+  // maps through the permutation.
   std::size_t size() const { return shape_.size(); }
-  const PolyEllipsoid& shape(std::size_t i) const { return shape_[i]; }
-  double mass(std::size_t i) const { return mass_[i]; }
+  const PolyEllipsoid& shape(std::size_t i) const { return shape_[internal_of_[i]]; }
+  double mass(std::size_t i) const { return mass_[internal_of_[i]]; }
   const Material& material() const { return material_; }
   const Container& container() const { return container_; }
   const Vec3& gravity() const { return options_.gravity; }
@@ -152,10 +160,10 @@ class DemScene {
   const std::string& stop_message() const { return stop_message_; }
 
   // State (on-step estimates at time()).
-  const Vec3& centroid(std::size_t i) const { return pos_[i]; }
-  Quat orientation(std::size_t i) const { return shape_orientation(i); }
-  Vec3 velocity(std::size_t i) const;
-  Vec3 angular_velocity(std::size_t i) const;
+  const Vec3& centroid(std::size_t i) const { return pos_[internal_of_[i]]; }
+  Quat orientation(std::size_t i) const { return shape_orientation(internal_of_[i]); }
+  Vec3 velocity(std::size_t i) const { return body_velocity(internal_of_[i]); }
+  Vec3 angular_velocity(std::size_t i) const { return body_angular_velocity(internal_of_[i]); }
   // Edits (e.g. from a YADE bridge). Each revalidates, resets the tangential history of the
   // contacts of bodies that moved, rebuilds the pair list and re-evaluates the forces at the
   // same instant (no dissipation is booked for the edit).
@@ -166,6 +174,7 @@ class DemScene {
   /// Block (or free) the rotation of body i: its angular velocity stays zero.
   void set_rotation_blocked(std::size_t i, bool blocked);
 
+  /// Sorted by (i, j) in user ids, i < j for pairs (force and normal as seen from i).
   std::vector<ContactRecord> contacts() const;
   EnergyBudget energy() const;
   /// YADE's unbalanced force: mean over bodies of |resultant force (contacts + gravity)|
@@ -195,6 +204,17 @@ class DemScene {
   };
 
   void validate_state() const;
+  /// `order` (internal -> user), when given, replaces the Morton order: load_state() rebuilds a
+  /// scene in the order of the snapshot it restores.
+  DemScene(std::vector<PolyEllipsoid> shapes, const std::vector<Vec3>& centroids,
+           const std::vector<Quat>& orientations, const Material& material,
+           const Container& container, const SceneOptions& options,
+           const std::vector<std::size_t>* order);
+  /// The storage order (see size()): fills user_of_ and internal_of_.
+  void build_order(const std::vector<Vec3>& centroids);
+  long user_id(std::size_t k) const { return long(user_of_[k]); }
+  Vec3 body_velocity(std::size_t k) const;          // internal index k
+  Vec3 body_angular_velocity(std::size_t k) const;  // internal index k
   void integrate();
   void update_derived(std::size_t i);
   /// Shape -> world rotation. In a scene of spheres only q_shape_ is not kept per step (no
@@ -231,7 +251,8 @@ class DemScene {
   static void put_output(SnapshotWriter& w, const ContactOutput& o);
   static void get_output(SnapshotReader& r, ContactOutput& o);
 
-  // Constants.
+  // Constants. Everything per body below is in internal order.
+  std::vector<std::size_t> user_of_, internal_of_;  // internal -> user, user -> internal
   std::vector<PolyEllipsoid> shape_;
   Material material_;
   ContactLaw law_;

@@ -8,7 +8,7 @@
 // time, step, dt, energies and statistics. Not saved, rebuilt: the per-body pair index and the
 // per-pair constants (m*, R* of sphere pairs), functions of the pair list, and the shape-frame
 // pose (a function of the principal-frame one). The constants the dynamics
-// depend on (particle count and semi-axes, material, container, gravity, Verlet margin) are
+// depend on (particle count and semi-axes, the body order, material, container, gravity, Verlet margin) are
 // saved too and must match the receiving scene, so a snapshot cannot be restored into a
 // different experiment. The thread count is not part of it: results do not depend on it.
 #include <stdexcept>
@@ -21,8 +21,9 @@ namespace polyell {
 namespace {
 
 constexpr const char* kKind = "DemScene";
-// 2: rolling resistance (material and springs); 3: wall clearance certificates.
-constexpr std::uint32_t kVersion = 3;
+// 2: rolling resistance (material and springs); 3: wall clearance certificates; 4: bodies in
+// the scene's internal (Morton) order, with the permutation to user ids among the constants.
+constexpr std::uint32_t kVersion = 5;
 
 void put_cache(SnapshotWriter& w, const ContactCache& c) {
   w.put(c.normal);
@@ -111,6 +112,7 @@ std::string DemScene::save_state() const {
 
   w.section("constants");
   w.put(static_cast<std::uint64_t>(n));
+  for (std::size_t u : user_of_) w.put(static_cast<std::uint64_t>(u));
   for (const PolyEllipsoid& s : shape_)
     for (double a : s.semi_axes()) w.put(a);
   put_material(w, material_);
@@ -179,10 +181,36 @@ void DemScene::load_state(const std::string& snapshot) {
 
   r.section("constants");
   r.get_count(n);
+  // The storage order is a function of the initial centroids, so a scene rebuilt from a
+  // checkpoint's positions stores its bodies differently: it is rebuilt in the snapshot's order.
+  std::vector<std::size_t> order(n);
+  std::vector<unsigned char> seen(n, 0);
+  for (std::size_t k = 0; k < n; ++k) {
+    const std::uint64_t u = r.get_u64();
+    if (u >= n || seen[u]) r.fail("the body order is not a permutation of " + std::to_string(n) + " particles");
+    seen[u] = 1;
+    order[k] = static_cast<std::size_t>(u);
+  }
+  if (order != user_of_) {
+    std::vector<PolyEllipsoid> shapes;
+    std::vector<Vec3> centroids(n);
+    std::vector<Quat> orientations(n);
+    shapes.reserve(n);
+    for (std::size_t u = 0; u < n; ++u) {
+      shapes.push_back(shape(u));
+      centroids[u] = centroid(u);
+      orientations[u] = orientation(u);
+    }
+    DemScene rebuilt(std::move(shapes), centroids, orientations, material_, container_, options_,
+                     &order);
+    rebuilt.load_state(snapshot);  // throws, leaving this scene as it was, on any mismatch
+    *this = std::move(rebuilt);
+    return;
+  }
   for (std::size_t i = 0; i < n; ++i) {
     const auto& a = shape_[i].semi_axes();
     for (int k = 0; k < 6; ++k)
-      r.expect_same(a[k], "particle " + std::to_string(i) + " semi-axis " + std::to_string(k));
+      r.expect_same(a[k], "particle " + std::to_string(user_of_[i]) + " semi-axis " + std::to_string(k));
   }
   check_material(r, material_);
   r.get_count(container_.walls.size());

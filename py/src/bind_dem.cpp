@@ -336,7 +336,8 @@ shape -> world. ``dt = dt_safety * critical_dt`` (Rayleigh time of the smallest 
                              "\"adapt\") or stops the run (\"stop\")")
       .def("contacts", &contacts_dict,
            "dict of arrays over the contacts: i, j (j = -1 - k for wall k), point (m, 3), normal "
-           "(m, 3, unit, from i to j or into the wall), depth (m), force (m, 3, on i, N), sliding")
+           "(m, 3, unit, from i to j or into the wall), depth (m), force (m, 3, on i, N), sliding; "
+           "sorted by (i, j), i < j for pairs (ids are the caller's particle indices)")
       .def("energy", [](const DemScene& s) { return energy_dict(s.energy()); },
            "dict: kinetic, potential, elastic, dissipated_damping, dissipated_friction, "
            "dissipated_local, total (J); total is conserved up to integration error")

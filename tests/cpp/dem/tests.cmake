@@ -6,4 +6,5 @@ polyell_cpp_test(test_dem
   cpp/dem/test_deposition.cpp
   cpp/dem/test_guards.cpp
   cpp/dem/test_rolling.cpp
+  cpp/dem/test_body_order.cpp
 )
