@@ -8,6 +8,8 @@
 #include <limits>
 #include <sstream>
 #include <stdexcept>
+#include <type_traits>
+#include <utility>
 
 #ifdef _OPENMP
 #include <omp.h>
@@ -100,6 +102,7 @@ MonteCarloPacking::MonteCarloPacking(const std::vector<std::array<double, 6>>& s
     centroid_[i] = box_lo_ + Vec3{x * side, y * side, z * side};
     quat_[i] = rng.rotation();
   }
+  set_order(morton_order());
 }
 
 MonteCarloPacking::MonteCarloPacking(const std::vector<std::array<double, 6>>& semi_axes,
@@ -126,6 +129,89 @@ MonteCarloPacking::MonteCarloPacking(const std::vector<std::array<double, 6>>& s
     quat_[i] = validated_orientation(orientations[i], "orientations");
   }
   wrap();
+  set_order(morton_order());
+}
+
+namespace {
+
+std::uint32_t spread_bits(std::uint32_t v) {  // 10 bits -> every third of 30
+  v &= 0x3ffu;
+  v = (v | (v << 16)) & 0x030000ffu;
+  v = (v | (v << 8)) & 0x0300f00fu;
+  v = (v | (v << 4)) & 0x030c30c3u;
+  v = (v | (v << 2)) & 0x09249249u;
+  return v;
+}
+
+}  // namespace
+
+std::vector<std::uint32_t> MonteCarloPacking::morton_order() const {
+  const std::size_t n = size();
+  constexpr double cells = 1024.0;  // 10 bits per axis over the box
+  std::vector<std::pair<std::uint32_t, std::uint32_t>> key(n);
+  for (std::size_t k = 0; k < n; ++k) {
+    const std::uint32_t u = user_of_.empty() ? std::uint32_t(k) : user_of_[k];
+    std::uint32_t code = 0;
+    for (int a = 0; a < 3; ++a) {
+      double cell = std::floor((centroid_[k][a] - box_lo_[a]) / box_size_[a] * cells);
+      cell = std::min(cells - 1.0, std::max(0.0, cell));  // also maps NaN to 0
+      code |= spread_bits(std::uint32_t(cell)) << a;
+    }
+    key[k] = {code, u};
+  }
+  std::sort(key.begin(), key.end());  // (code, user id): unique keys, a deterministic order
+  std::vector<std::uint32_t> order(n);
+  for (std::size_t k = 0; k < n; ++k) order[k] = key[k].second;
+  return order;
+}
+
+void MonteCarloPacking::set_order(const std::vector<std::uint32_t>& user_of) {
+  const std::size_t n = size();
+  std::vector<std::uint32_t> from(n);  // current storage index of each new one
+  for (std::size_t k = 0; k < n; ++k)
+    from[k] = internal_of_.empty() ? user_of[k] : internal_of_[user_of[k]];
+  const auto permute = [&](auto& v) {
+    if (v.size() != n) return;
+    std::remove_reference_t<decltype(v)> out;
+    out.reserve(n);
+    for (std::size_t k = 0; k < n; ++k) out.push_back(std::move(v[from[k]]));
+    v.swap(out);
+  };
+  permute(shapes_);
+  permute(mass_);
+  permute(radius_);
+  permute(bound_);
+  permute(sphere_);
+  permute(inv_inertia_local_);
+  permute(reach_);
+  permute(centroid_);
+  permute(quat_);
+  permute(ref_centroid_);
+  permute(ref_quat_);
+  user_of_ = user_of;
+  internal_of_.assign(n, 0);
+  for (std::size_t k = 0; k < n; ++k) internal_of_[user_of_[k]] = std::uint32_t(k);
+  pairs_.clear();  // stored by storage index
+  rebuild_ = true;
+}
+
+std::vector<PolyEllipsoid> MonteCarloPacking::shapes() const {
+  std::vector<PolyEllipsoid> out;
+  out.reserve(size());
+  for (std::size_t u = 0; u < size(); ++u) out.push_back(shapes_[internal_of_[u]]);
+  return out;
+}
+
+std::vector<Vec3> MonteCarloPacking::centroids() const {
+  std::vector<Vec3> out(size());
+  for (std::size_t u = 0; u < size(); ++u) out[u] = centroid_[internal_of_[u]];
+  return out;
+}
+
+std::vector<Quat> MonteCarloPacking::orientations() const {
+  std::vector<Quat> out(size());
+  for (std::size_t u = 0; u < size(); ++u) out[u] = quat_[internal_of_[u]];
+  return out;
 }
 
 int MonteCarloPacking::thread_count() const {
@@ -177,7 +263,7 @@ bool MonteCarloPacking::run(long max_steps, const std::function<bool()>& callbac
 
 std::vector<Vec3> MonteCarloPacking::positions() const {
   std::vector<Vec3> out(centroid_.size());
-  for (std::size_t i = 0; i < out.size(); ++i) out[i] = wrapped(centroid_[i]);
+  for (std::size_t u = 0; u < out.size(); ++u) out[u] = wrapped(centroid_[internal_of_[u]]);
   return out;
 }
 
@@ -220,13 +306,21 @@ std::vector<McContact> MonteCarloPacking::contacts(double gap_tolerance) {
     const ContactResult& r = results[k];
     if (!(std::isfinite(r.depth) && r.depth > -gap_tolerance && is_finite(r.normal))) continue;
     McContact c;
-    c.i = candidates[k].i;
-    c.j = candidates[k].j;
+    c.i = user_of_[candidates[k].i];
+    c.j = user_of_[candidates[k].j];
     c.point = (r.point_a + r.point_b) * 0.5;
     c.normal = r.normal;
     c.depth = r.depth;
+    if (c.i > c.j) {  // user ids: i < j, the normal still from i to j
+      std::swap(c.i, c.j);
+      c.normal = -c.normal;
+    }
     out.push_back(c);
   }
+  // By (i, j); several periodic images of one pair keep the candidates' fixed order.
+  std::stable_sort(out.begin(), out.end(), [](const McContact& a, const McContact& b) {
+    return a.i != b.i ? a.i < b.i : a.j < b.j;
+  });
   return out;
 }
 

@@ -27,6 +27,11 @@
 // Jacobi steps evaluate pairs in parallel into per-pair slots and sum them per particle in
 // a fixed order: the result is bitwise independent of the thread count. Buffers are kept
 // between steps, so a step allocates nothing once they have reached their high-water mark.
+// Storage order: once the start poses exist, the particles are stored in the Morton (Z-curve)
+// order of their start centroids over the box (10 bits per axis, ties by user index), for
+// memory locality of the pair loops. The public API maps back: every accessor, contact and
+// message uses the caller's particle ids and order. Sums over particles that the physics
+// depends on (total volume, skin) are taken in the user order.
 #pragma once
 
 #include <array>
@@ -67,12 +72,16 @@ class MonteCarloPacking {
   bool run(long max_steps, const std::function<bool()>& callback = {});
 
   std::size_t size() const { return shapes_.size(); }
-  const std::vector<PolyEllipsoid>& shapes() const { return shapes_; }
+  /// Per-particle accessors return copies in the caller's order (see "Storage order").
+  std::vector<PolyEllipsoid> shapes() const;
   /// Centroids as stored: between neighbour-list rebuilds periodic ones may lie up to the
   /// skin outside the box. positions() wraps them into [box_lo, box_lo + box_size).
-  const std::vector<Vec3>& centroids() const { return centroid_; }
+  std::vector<Vec3> centroids() const;
   std::vector<Vec3> positions() const;
-  const std::vector<Quat>& orientations() const { return quat_; }
+  std::vector<Quat> orientations() const;
+  /// Storage position of each user id and user id of each storage position.
+  const std::vector<std::uint32_t>& storage_of() const { return internal_of_; }
+  const std::vector<std::uint32_t>& user_of() const { return user_of_; }
   const Vec3& box_lo() const { return box_lo_; }
   const Vec3& box_size() const { return box_size_; }
   const McOptions& options() const { return opt_; }
@@ -99,7 +108,8 @@ class MonteCarloPacking {
   /// unchanged then.
   void load_state(const std::string& snapshot);
 
-  /// Pairs closer than gap_tolerance (m, >= 0): depth > -gap_tolerance.
+  /// Pairs closer than gap_tolerance (m, >= 0): depth > -gap_tolerance; i < j in user ids,
+  /// sorted by (i, j).
   std::vector<McContact> contacts(double gap_tolerance);
   /// 2 * (number of contacts) / n.
   double coordination_number(double gap_tolerance);
@@ -121,6 +131,10 @@ class MonteCarloPacking {
   };
 
   void init(const std::vector<std::array<double, 6>>& semi_axes);
+  // Storage order: the Morton order of the current centroids, or a given one (user_of[k] =
+  // user id stored at k); permutes every per-particle array into it and drops the pairs.
+  std::vector<std::uint32_t> morton_order() const;
+  void set_order(const std::vector<std::uint32_t>& user_of);
   void check_box() const;
   // Phases of a step (mc_step.cpp).
   void update_poses();
@@ -147,6 +161,7 @@ class MonteCarloPacking {
   int thread_count() const;
 
   McOptions opt_;
+  std::vector<std::uint32_t> user_of_, internal_of_;  // storage -> user id, user id -> storage
   std::vector<PolyEllipsoid> shapes_;
   std::vector<double> mass_, radius_;
   std::vector<double> bound_;          // bounding radius, by particle (the pair loop's copy)

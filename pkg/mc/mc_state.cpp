@@ -2,6 +2,9 @@
 // MonteCarloPacking checkpoints: the relaxation's state as a binary snapshot
 // (shape/snapshot.hpp).
 //
+// Saved first: the storage order (user id at each storage position); everything per particle
+// after it is in that order except the semi-axes (user order). load_state adopts a differing
+// saved order (the receiving engine is renumbered into it, as if built in it) before loading.
 // Saved: the poses (centroids as stored, unwrapped between rebuilds), the box, the
 // neighbour-list bookkeeping (the reference poses of the last rebuild, the rebuild flag and
 // count), the candidate pairs with their periodic images and warm-start normals, the growth
@@ -20,7 +23,7 @@ namespace polyell {
 namespace {
 
 constexpr const char* kKind = "MonteCarloPacking";
-constexpr std::uint32_t kVersion = 1;
+constexpr std::uint32_t kVersion = 2;
 
 // The options as numbers, in a fixed order with their names (threads excluded: a snapshot
 // resumes on any thread count the caller picks).
@@ -52,10 +55,13 @@ std::string MonteCarloPacking::save_state() const {
   SnapshotWriter w(kKind, kVersion);
   const std::size_t n = size();
 
+  w.section("order");
+  w.put_all(user_of_);
+
   w.section("constants");
   w.put(static_cast<std::uint64_t>(n));
-  for (const PolyEllipsoid& s : shapes_)
-    for (double a : s.semi_axes()) w.put(a);
+  for (std::size_t u = 0; u < n; ++u)
+    for (double a : shapes_[internal_of_[u]].semi_axes()) w.put(a);
   for_each_option(opt_, [&](double v, const char*) { w.put(v); });
 
   w.section("poses");
@@ -91,10 +97,21 @@ void MonteCarloPacking::load_state(const std::string& snapshot) {
   SnapshotReader r(snapshot, kKind, kVersion);
   const std::size_t n = size();
 
+  r.section("order");
+  std::vector<std::uint32_t> order;
+  r.get_all(order, n, [](SnapshotReader& sr, std::uint32_t& v) { v = sr.get_u32(); });
+  {
+    std::vector<char> seen(n, 0);
+    for (std::uint32_t u : order) {
+      if (u >= n || seen[u]) r.fail("storage order is not a permutation of " + std::to_string(n) + " particles");
+      seen[u] = 1;
+    }
+  }
+
   r.section("constants");
   r.get_count(n);
   for (std::size_t i = 0; i < n; ++i) {
-    const auto& a = shapes_[i].semi_axes();
+    const auto& a = shapes_[internal_of_[i]].semi_axes();
     for (int k = 0; k < 6; ++k)
       r.expect_same(a[k], "particle " + std::to_string(i) + " semi-axis " + std::to_string(k));
   }
@@ -112,7 +129,7 @@ void MonteCarloPacking::load_state(const std::string& snapshot) {
   const Vec3 box_lo = r.get_vec3(), box_size = r.get_vec3();
   for (std::size_t i = 0; i < n; ++i)
     if (!std::isfinite(centroid[i].x + centroid[i].y + centroid[i].z))
-      r.fail("particle " + std::to_string(i) + " has a non-finite centroid");
+      r.fail("particle " + std::to_string(order[i]) + " has a non-finite centroid");
   if (!(box_size.x > 0.0 && box_size.y > 0.0 && box_size.z > 0.0) ||
       !std::isfinite(box_size.x + box_size.y + box_size.z + box_lo.x + box_lo.y + box_lo.z))
     r.fail("bad box");
@@ -129,8 +146,8 @@ void MonteCarloPacking::load_state(const std::string& snapshot) {
     p.i = r.get_u32();
     p.j = r.get_u32();
     if (p.i >= n || p.j >= n || p.i >= p.j)
-      r.fail("pair (" + std::to_string(p.i) + ", " + std::to_string(p.j) + ") is not a pair of " +
-             std::to_string(n) + " particles");
+      r.fail("stored pair (" + std::to_string(p.i) + ", " + std::to_string(p.j) +
+             ") is not a pair of " + std::to_string(n) + " particles");
     for (int k = 0; k < 3; ++k) {
       const int s = r.get_int();
       if (s < -127 || s > 127) r.fail("periodic image shift " + std::to_string(s));
@@ -151,6 +168,7 @@ void MonteCarloPacking::load_state(const std::string& snapshot) {
   const bool converged = r.get_bool();
   r.done();
 
+  if (order != user_of_) set_order(order);  // renumber as if built in the saved order
   centroid_.swap(centroid);
   quat_.swap(quat);
   box_lo_ = box_lo;

@@ -157,7 +157,7 @@ for a seed, independent of the thread count.)doc")
       .def_property_readonly(
           "orientations",
           [](const MonteCarloPacking& mc) {
-            const auto& q = mc.orientations();
+            const std::vector<Quat> q = mc.orientations();  // user order
             pyb::array_t<double> out(std::vector<pyb::ssize_t>{pyb::ssize_t(q.size()), 4});
             double* o = out.mutable_data();
             for (std::size_t i = 0; i < q.size(); ++i) {
@@ -172,10 +172,11 @@ for a seed, independent of the thread count.)doc")
       .def_property_readonly(
           "semi_axes",
           [](const MonteCarloPacking& mc) {
-            pyb::array_t<double> out(std::vector<pyb::ssize_t>{pyb::ssize_t(mc.size()), 6});
+            const std::vector<PolyEllipsoid> shapes = mc.shapes();  // user order, one copy
+            pyb::array_t<double> out(std::vector<pyb::ssize_t>{pyb::ssize_t(shapes.size()), 6});
             double* o = out.mutable_data();
-            for (std::size_t i = 0; i < mc.size(); ++i)
-              for (int k = 0; k < 6; ++k) o[6 * i + k] = mc.shapes()[i].semi_axes()[k];
+            for (std::size_t i = 0; i < shapes.size(); ++i)
+              for (int k = 0; k < 6; ++k) o[6 * i + k] = shapes[i].semi_axes()[k];
             return out;
           },
           "(n, 6) semi-axes (x+, x-, y+, y-, z+, z-), m")

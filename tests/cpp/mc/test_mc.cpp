@@ -3,6 +3,7 @@
 // random-close-packing range, rotation benefit, determinism, extremes, boundaries.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 #include <stdexcept>
@@ -342,6 +343,93 @@ TEST(McSnapshot, DamagedOrForeignSnapshotIsRefusedAndChangesNothing) {
   bigger[7] = sphere_axes(0.6);
   MonteCarloPacking larger(bigger, 1, o);
   refused(larger, saved, "particle 7 semi-axis 0");
+}
+
+TEST(McPacking, StorageOrderIsHiddenFromTheCaller) {
+  // Overlapping spheres of several radii, given in a scrambled order: the engine stores them in
+  // Morton order but every accessor answers in the caller's ids and order.
+  const std::size_t n = 80;
+  const double side = 12.0;
+  Xoshiro256 rng(11);
+  std::vector<Axes> axes;
+  std::vector<Vec3> pos;
+  std::vector<Quat> ori;
+  for (std::size_t k = 0; k < n; ++k) {
+    axes.push_back(sphere_axes(0.8 + 0.4 * rng.uniform()));
+    pos.push_back(Vec3{rng.uniform() * side, rng.uniform() * side, rng.uniform() * side});
+    ori.push_back(rng.rotation());
+  }
+  std::vector<std::size_t> perm(n);  // input k of b is body perm[k] of a
+  for (std::size_t k = 0; k < n; ++k) perm[k] = (k * 37 + 5) % n;
+  std::vector<Axes> axes_b;
+  std::vector<Vec3> pos_b;
+  std::vector<Quat> ori_b;
+  for (std::size_t k = 0; k < n; ++k) {
+    axes_b.push_back(axes[perm[k]]);
+    pos_b.push_back(pos[perm[k]]);
+    ori_b.push_back(ori[perm[k]]);
+  }
+  McOptions o = no_growth();
+  o.boundary = McBoundary::Walls;
+  MonteCarloPacking a(axes, pos, ori, {0, 0, 0}, {side, side, side}, o);
+  MonteCarloPacking b(axes_b, pos_b, ori_b, {0, 0, 0}, {side, side, side}, o);
+  bool scrambled = false;
+  for (std::size_t k = 0; k < n; ++k) scrambled |= b.user_of()[k] != k;
+  EXPECT_TRUE(scrambled);
+  for (std::size_t k = 0; k < n; ++k) {
+    EXPECT_EQ(std::memcmp(&b.positions()[k], &pos_b[k], sizeof(Vec3)), 0) << k;
+    EXPECT_EQ(std::memcmp(&b.centroids()[k], &pos_b[k], sizeof(Vec3)), 0) << k;
+    // Orientations are normalised on input: bitwise those of the same body in a.
+    EXPECT_EQ(std::memcmp(&b.orientations()[k], &a.orientations()[perm[k]], sizeof(Quat)), 0) << k;
+    EXPECT_NEAR(b.orientations()[k].w, ori_b[k].w, 1e-12) << k;
+    EXPECT_NEAR(b.orientations()[k].x, ori_b[k].x, 1e-12) << k;
+    EXPECT_EQ(b.shapes()[k].semi_axes(), axes_b[k]) << k;
+  }
+  // Contacts name the right bodies: i < j, sorted, depth = r_i + r_j - distance.
+  const auto check_contacts = [](MonteCarloPacking& mc, const std::vector<Axes>& ax) {
+    const std::vector<McContact> c = mc.contacts(0.05);
+    const std::vector<Vec3> x = mc.positions();
+    EXPECT_GT(c.size(), 10u);
+    for (std::size_t e = 0; e < c.size(); ++e) {
+      EXPECT_LT(c[e].i, c[e].j);
+      if (e > 0) {
+        EXPECT_TRUE(c[e - 1].i < c[e].i || (c[e - 1].i == c[e].i && c[e - 1].j < c[e].j));
+      }
+      const Vec3 d = x[c[e].j] - x[c[e].i];
+      EXPECT_NEAR(c[e].depth, ax[c[e].i][0] + ax[c[e].j][0] - norm(d), 1e-9);
+      EXPECT_GT(dot(c[e].normal, d), 0.99 * norm(d));  // i -> j
+    }
+    return c;
+  };
+  const std::vector<McContact> ca = check_contacts(a, axes), cb = check_contacts(b, axes_b);
+  ASSERT_EQ(ca.size(), cb.size());
+  // The same physics per user id.
+  a.step(30);
+  b.step(30);
+  ASSERT_EQ(a.steps(), b.steps());
+  EXPECT_NEAR(a.mean_relative_overlap(), b.mean_relative_overlap(), 1e-12);
+  for (std::size_t k = 0; k < n; ++k) {
+    const Vec3 d = b.positions()[k] - a.positions()[perm[k]];
+    EXPECT_LT(norm(d), 1e-9) << k;
+    const Quat qa = a.orientations()[perm[k]], qb = b.orientations()[k];
+    EXPECT_NEAR(std::fabs(qa.w * qb.w + qa.x * qb.x + qa.y * qb.y + qa.z * qb.z), 1.0, 1e-12) << k;
+  }
+  const std::vector<McContact> ca2 = check_contacts(a, axes), cb2 = check_contacts(b, axes_b);
+  ASSERT_EQ(ca2.size(), cb2.size());
+  std::vector<std::pair<std::size_t, std::size_t>> pa, pb;
+  for (const McContact& c : ca2) pa.emplace_back(c.i, c.j);
+  for (const McContact& c : cb2)
+    pb.emplace_back(std::min(perm[c.i], perm[c.j]), std::max(perm[c.i], perm[c.j]));
+  std::sort(pb.begin(), pb.end());
+  EXPECT_EQ(pa, pb);
+  // A snapshot of b resumes in an engine built in a's order (the saved order is adopted).
+  const std::string saved = b.save_state();
+  MonteCarloPacking c(axes_b, 9, o);
+  c.load_state(saved);
+  b.step(10);
+  c.step(10);
+  EXPECT_EQ(b.save_state(), c.save_state());
+  EXPECT_EQ(std::memcmp(b.positions().data(), c.positions().data(), sizeof(Vec3) * n), 0);
 }
 
 }  // namespace
