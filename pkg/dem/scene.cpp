@@ -12,6 +12,7 @@
 
 #include "dem/parallel.hpp"
 #include "dem/rigid_rotation.hpp"
+#include "shape/morton.hpp"
 
 namespace polyell {
 
@@ -215,20 +216,6 @@ DemScene::DemScene(std::vector<PolyEllipsoid> shapes, const std::vector<Vec3>& c
   reset_energy_reference();
 }
 
-namespace {
-
-// The bits of v (< 2^10) spread to every third bit.
-std::uint32_t spread_bits(std::uint32_t v) {
-  v &= 0x3ffu;
-  v = (v | (v << 16)) & 0x030000ffu;
-  v = (v | (v << 8)) & 0x0300f00fu;
-  v = (v | (v << 4)) & 0x030c30c3u;
-  v = (v | (v << 2)) & 0x09249249u;
-  return v;
-}
-
-}  // namespace
-
 void DemScene::build_order(const std::vector<Vec3>& centroids) {
   const std::size_t n = centroids.size();
   Vec3 lo = centroids[0], hi = centroids[0];
@@ -237,24 +224,12 @@ void DemScene::build_order(const std::vector<Vec3>& centroids) {
       lo[a] = std::min(lo[a], c[a]);
       hi[a] = std::max(hi[a], c[a]);
     }
-  constexpr double cells = 1024.0;  // 10 bits per axis
-  std::vector<std::pair<std::uint32_t, std::size_t>> key(n);
-  for (std::size_t u = 0; u < n; ++u) {
-    std::uint32_t code = 0;
-    for (int a = 0; a < 3; ++a) {
-      const double span = hi[a] - lo[a];
-      double cell = span > 0.0 ? (centroids[u][a] - lo[a]) / span * cells : 0.0;
-      cell = std::min(cells - 1.0, std::max(0.0, std::floor(cell)));
-      code |= spread_bits(std::uint32_t(cell)) << a;
-    }
-    key[u] = {code, u};
-  }
-  std::sort(key.begin(), key.end());  // (code, user id): unique keys, a deterministic order
+  const std::vector<std::uint32_t> order = morton_order(centroids, lo, hi - lo);
   user_of_.resize(n);
   internal_of_.resize(n);
   for (std::size_t k = 0; k < n; ++k) {
-    user_of_[k] = key[k].second;
-    internal_of_[key[k].second] = k;
+    user_of_[k] = order[k];
+    internal_of_[order[k]] = k;
   }
 }
 

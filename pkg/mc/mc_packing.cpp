@@ -15,6 +15,7 @@
 #include <omp.h>
 #endif
 
+#include "shape/morton.hpp"
 #include "shape/random.hpp"
 
 namespace polyell {
@@ -132,36 +133,10 @@ MonteCarloPacking::MonteCarloPacking(const std::vector<std::array<double, 6>>& s
   set_order(morton_order());
 }
 
-namespace {
-
-std::uint32_t spread_bits(std::uint32_t v) {  // 10 bits -> every third of 30
-  v &= 0x3ffu;
-  v = (v | (v << 16)) & 0x030000ffu;
-  v = (v | (v << 8)) & 0x0300f00fu;
-  v = (v | (v << 4)) & 0x030c30c3u;
-  v = (v | (v << 2)) & 0x09249249u;
-  return v;
-}
-
-}  // namespace
-
 std::vector<std::uint32_t> MonteCarloPacking::morton_order() const {
-  const std::size_t n = size();
-  constexpr double cells = 1024.0;  // 10 bits per axis over the box
-  std::vector<std::pair<std::uint32_t, std::uint32_t>> key(n);
-  for (std::size_t k = 0; k < n; ++k) {
-    const std::uint32_t u = user_of_.empty() ? std::uint32_t(k) : user_of_[k];
-    std::uint32_t code = 0;
-    for (int a = 0; a < 3; ++a) {
-      double cell = std::floor((centroid_[k][a] - box_lo_[a]) / box_size_[a] * cells);
-      cell = std::min(cells - 1.0, std::max(0.0, cell));  // also maps NaN to 0
-      code |= spread_bits(std::uint32_t(cell)) << a;
-    }
-    key[k] = {code, u};
-  }
-  std::sort(key.begin(), key.end());  // (code, user id): unique keys, a deterministic order
-  std::vector<std::uint32_t> order(n);
-  for (std::size_t k = 0; k < n; ++k) order[k] = key[k].second;
+  std::vector<std::uint32_t> order = polyell::morton_order(centroid_, box_lo_, box_size_);
+  if (!user_of_.empty())  // centroid_ is in storage order: name the bodies by user id
+    for (std::uint32_t& k : order) k = user_of_[k];
   return order;
 }
 
