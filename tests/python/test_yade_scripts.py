@@ -254,28 +254,12 @@ def test_bad_from_file_names_file_and_line(mc_dir, tmp_path):
 
 
 def test_sigterm_keeps_checkpoint_and_writes_outputs(tmp_path):
-    import signal
-    import time
-
-    env = dict(os.environ)
-    here = os.path.dirname(os.path.dirname(os.path.abspath(io.__file__)))
-    env["PYTHONPATH"] = os.pathsep.join(p for p in (here, env.get("PYTHONPATH")) if p)
-    proc = subprocess.Popen([YADE, "-n", "-x", os.path.join(SCRIPTS, "mc_relax.py"), "--n", "150",
-                             "--out", str(tmp_path), "--checkpoint-every", "20", "--no-vtk",
-                             "--quiet"], env=env, stdin=subprocess.DEVNULL,
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    state = tmp_path / "checkpoint" / "state.json"
-    t0 = time.time()
-    while not state.exists() and time.time() - t0 < 40 and proc.poll() is None:
-        time.sleep(0.1)
-    assert state.exists(), "no checkpoint was written"
-    proc.send_signal(signal.SIGTERM)
-    out, err = proc.communicate(timeout=40)
-    assert proc.returncode == 128 + signal.SIGTERM, err[-2000:]
+    at = _interrupt("mc_relax.py", ["--n", 150], tmp_path, 20)  # asserts the exit status 143
     summary = json.loads((tmp_path / "summary.json").read_text())
     assert summary["stop_reason"] == "interrupted"
-    ck = json.loads(state.read_text())
-    assert ck["steps"] >= 20 and io.read_packing(tmp_path / "checkpoint" / "packing.csv").n == 150
+    ck = json.loads((tmp_path / "checkpoint" / "state.json").read_text())
+    assert ck["steps"] == at >= 20
+    assert io.read_packing(tmp_path / "checkpoint" / "packing.csv").n == 150
     assert not [f for f in os.listdir(tmp_path) if f.endswith(".tmp")]
 
 

@@ -2,6 +2,7 @@
 // Small builders shared by the DEM tests.
 #pragma once
 
+#include <random>
 #include <vector>
 
 #include "dem/scene.hpp"
@@ -14,6 +15,19 @@ inline SceneOptions no_gravity(double dt_safety = 0.3) {
   o.dt_safety = dt_safety;
   o.threads = 1;
   return o;
+}
+
+/// n seeded shapes cycling through a poly-ellipsoid, a prolate and a sphere (radius 0.48-1.4 m).
+inline std::vector<PolyEllipsoid> mixed(std::size_t n, unsigned seed) {
+  std::mt19937 rng(seed);
+  std::vector<PolyEllipsoid> out;
+  for (std::size_t i = 0; i < n; ++i) {
+    const double r = 0.6 + 0.8 * (rng() / 4294967296.0);
+    if (i % 3 == 0) out.push_back(PolyEllipsoid({r, 0.5 * r, 0.45 * r, 0.4 * r, 0.6 * r, 0.35 * r}));
+    else if (i % 3 == 1) out.push_back(PolyEllipsoid({r, r, 0.3 * r, 0.3 * r, 0.3 * r, 0.3 * r}));
+    else out.push_back(PolyEllipsoid::sphere(0.8 * r));
+  }
+  return out;
 }
 
 inline Material material(double restitution = 0.5, double friction = 0.5) {

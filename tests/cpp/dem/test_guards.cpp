@@ -6,7 +6,6 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
-#include <random>
 
 #include "dem/placement.hpp"
 #include "dem/scene.hpp"
@@ -14,18 +13,6 @@
 
 namespace polyell {
 namespace {
-
-std::vector<PolyEllipsoid> mixed(std::size_t n, unsigned seed) {
-  std::mt19937 rng(seed);
-  std::vector<PolyEllipsoid> out;
-  for (std::size_t i = 0; i < n; ++i) {
-    const double r = 0.6 + 0.8 * (rng() / 4294967296.0);
-    if (i % 3 == 0) out.push_back(PolyEllipsoid({r, 0.5 * r, 0.45 * r, 0.4 * r, 0.6 * r, 0.35 * r}));
-    else if (i % 3 == 1) out.push_back(PolyEllipsoid({r, r, 0.3 * r, 0.3 * r, 0.3 * r, 0.3 * r}));
-    else out.push_back(PolyEllipsoid::sphere(0.8 * r));
-  }
-  return out;
-}
 
 void expect_same_state(const DemScene& a, const DemScene& b) {
   ASSERT_EQ(a.iteration(), b.iteration());
@@ -53,7 +40,7 @@ Material soft() {
 }
 
 TEST(Snapshot, RestoredSceneContinuesBitwiseOnAnyThreadCount) {
-  const auto shapes = mixed(60, 3);
+  const auto shapes = test::mixed(60, 3);
   SceneOptions o1, o2;
   o1.threads = 1;
   o2.threads = 2;
@@ -71,7 +58,7 @@ TEST(Snapshot, RestoredSceneContinuesBitwiseOnAnyThreadCount) {
 }
 
 TEST(Snapshot, DamagedOrForeignSnapshotIsRefusedAndSceneUnchanged) {
-  const auto shapes = mixed(30, 4);
+  const auto shapes = test::mixed(30, 4);
   SceneOptions o;
   o.threads = 1;
   DemScene a = deposition_scene(shapes, soft(), 5.0, 2, o);
@@ -201,7 +188,7 @@ TEST(EnergyGuard, UnresolvedImpactStopsOnRunawayEnergyNamingTheParticle) {
 }
 
 TEST(EnergyGuard, PouredBedNeverTripsTheGuards) {
-  std::vector<PolyEllipsoid> shapes = mixed(200, 8);
+  std::vector<PolyEllipsoid> shapes = test::mixed(200, 8);
   SceneOptions o;
   o.threads = 1;
   o.on_unstable_dt = SceneOptions::UnstableDt::Stop;

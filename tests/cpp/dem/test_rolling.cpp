@@ -6,7 +6,6 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
-#include <random>
 
 #include "dem/placement.hpp"
 #include "dem/scene.hpp"
@@ -181,18 +180,6 @@ TEST(RollingResistance, EccentricFrictionalCollisionClosesEnergyBalance) {
   EXPECT_NEAR(e.total() / e0, 1.0, 2e-3);
 }
 
-std::vector<PolyEllipsoid> mixed(std::size_t n, unsigned seed) {
-  std::mt19937 rng(seed);
-  std::vector<PolyEllipsoid> out;
-  for (std::size_t i = 0; i < n; ++i) {
-    const double r = 0.6 + 0.8 * (rng() / 4294967296.0);
-    if (i % 3 == 0) out.push_back(PolyEllipsoid({r, 0.5 * r, 0.45 * r, 0.4 * r, 0.6 * r, 0.35 * r}));
-    else if (i % 3 == 1) out.push_back(PolyEllipsoid({r, r, 0.3 * r, 0.3 * r, 0.3 * r, 0.3 * r}));
-    else out.push_back(PolyEllipsoid::sphere(0.8 * r));
-  }
-  return out;
-}
-
 TEST(RollingResistance, PouredBedClosesEnergyBalance) {
   SceneOptions o;
   o.threads = 1;
@@ -204,7 +191,7 @@ TEST(RollingResistance, PouredBedClosesEnergyBalance) {
     const double mu_r = k == 0 ? 0.0 : 0.1;
     Material m = rolling_material(mu_r);
     m.young = 1e7;
-    DemScene s = deposition_scene(mixed(60, 5), m, 4.0, 9, o);
+    DemScene s = deposition_scene(test::mixed(60, 5), m, 4.0, 9, o);
     const double e0 = s.energy().total(), pe0 = s.energy().potential;
     s.step(3000);
     const EnergyBudget e = s.energy();
@@ -233,7 +220,7 @@ TEST(RollingResistance, SnapshotRoundTripIsBitwise) {
   SceneOptions o1, o2;
   o1.threads = 1;
   o2.threads = 2;
-  const auto shapes = mixed(60, 3);
+  const auto shapes = test::mixed(60, 3);
   DemScene a = deposition_scene(shapes, m, 4.0, 9, o1);
   a.step(700);
   const std::string snapshot = a.save_state();
