@@ -386,6 +386,16 @@ def section_knobs(ctx):
         rows.append({"knob": "mc_tolerance", "value": tol, "default": tol == 1e-4, "seconds": wall,
                      "steps": mc.steps, "converged": bool(conv), "packing_fraction": mc.packing_fraction,
                      "coordination": mc.coordination_number()})
+    # The relaxation's kernel tolerance, on prolates (the kernel-bound shape).
+    semi_kt = polyell.assembly("prolate", ctx.n_knobs_mc, seed=ctx.seed)
+    for tol in (1e-3, 1e-4, 1e-5, 1e-6, 1e-8, 1e-10):
+        mc = _core.MonteCarloPacking(semi_kt, seed=ctx.seed, kernel_tolerance=tol, threads=1)
+        c0 = time.process_time()
+        conv, wall = timed(mc.run, max_steps=ctx.mc_cap)
+        rows.append({"knob": "mc_kernel_tolerance", "value": tol, "default": tol == 1e-5,
+                     "seconds": wall, "cpu_seconds": time.process_time() - c0, "steps": mc.steps,
+                     "converged": bool(conv), "packing_fraction": mc.packing_fraction,
+                     "coordination": mc.coordination_number()})
     for kind, rate in (("adaptive", 0.1), ("adaptive", 0.3), ("adaptive", 1.0), ("stall", 1e-2)):
         try:
             mc = _core.MonteCarloPacking(semi_mc, seed=ctx.seed, growth=kind, growth_rate=rate, threads=1)
@@ -505,6 +515,7 @@ def plots(results, out):
         ("dt_safety", "seconds", "packing_fraction", "wall s", "packing fraction"),
         ("kernel_tolerance", "mean_newton_iterations", "max_depth_error", "Newton iterations", "max depth error (m)"),
         ("mc_tolerance", "seconds", "packing_fraction", "wall s", "packing fraction"),
+        ("mc_kernel_tolerance", "cpu_seconds", "packing_fraction", "CPU s", "packing fraction"),
         ("mc_growth", "seconds", "packing_fraction", "wall s", "packing fraction"),
         ("verlet_margin", "seconds", "packing_fraction", "wall s", "packing fraction"),
     ):

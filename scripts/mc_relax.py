@@ -24,6 +24,7 @@ SEED = 1                 # assembly (sizes) and initial placement seed
 PHI0 = 0.86              # initial packing fraction of the start box, -
 TOLERANCE = 1e-4         # converged when mean overlap / (R_i + R_j) < TOLERANCE, -
 BOUNDARY = "periodic"    # periodic | walls
+KERNEL_TOLERANCE = 1e-5  # contact-kernel residual of the relaxation (bench/run.py knobs), -
 MAX_STEPS = 100_000      # MC step budget
 SUBSTEPS = 10            # MC steps per YADE iteration (PyRunner call)
 SYNC_PERIOD = 5          # YADE iterations between O.bodies updates
@@ -49,6 +50,10 @@ def options(argv):
     p.add_argument("--tolerance", type=positive(float), default=TOLERANCE,
                    help="convergence: mean relative overlap (-)")
     p.add_argument("--boundary", choices=("periodic", "walls"), default=BOUNDARY, help="box boundary")
+    p.add_argument("--kernel-tolerance", type=checked(float, lambda v: 0 < v <= 1e-2, "in (0, 1e-2]"),
+                   default=KERNEL_TOLERANCE,
+                   help="contact-kernel residual of the relaxation, relative to the pair size (-); "
+                        "the depth error is about its square")
     p.add_argument("--max-steps", type=positive(int), default=MAX_STEPS, help="MC step budget (steps)")
     p.add_argument("--substeps", type=positive(int), default=SUBSTEPS,
                    help="MC steps per YADE iteration (steps)")
@@ -82,7 +87,7 @@ def main(argv):
     t_start = time.perf_counter()
     params = {k: v for k, v in vars(args).items()}
     mc_options = dict(phi0=args.phi0, tolerance=args.tolerance, boundary=args.boundary,
-                      threads=args.threads)
+                      kernel_tolerance=args.kernel_tolerance, threads=args.threads)
     steps_before = 0
     if args.resume:
         packing, state = cli.load_checkpoint(args.resume, "monte_carlo")

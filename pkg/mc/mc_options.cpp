@@ -57,7 +57,8 @@ void validate(const McOptions& o) {
     bad_value("max_rotation", "finite and > 0", o.max_rotation);
   if (!(std::isfinite(o.skin) && o.skin >= 0.0)) bad_value("skin", "finite and >= 0", o.skin);
   if (o.threads < 0) bad_value("threads", ">= 0", o.threads);
-  if (!(o.contact.tolerance > 0.0)) bad_value("contact tolerance", "> 0", o.contact.tolerance);
+  if (!(o.contact.tolerance > 0.0 && o.contact.tolerance <= 1e-2))
+    bad_value("kernel_tolerance", "in (0, 1e-2]", o.contact.tolerance);
   if (o.contact.max_iterations < 1)
     bad_value("contact max_iterations", ">= 1", o.contact.max_iterations);
   validate(o.growth);

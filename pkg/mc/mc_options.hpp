@@ -40,7 +40,13 @@ struct McOptions {
                                 // pairs are rebuilt only when the particles' accumulated
                                 // surface displacement could close it
   int threads = 0;              // OpenMP threads; 0 = the OpenMP default
-  ContactOptions contact = {1e-8, 40, 4, false};  // kernel options for every pair query
+  // Kernel options of the relaxation's pair queries. The tolerance is on the tangential
+  // residual |G| (x the larger bounding radius L); the depth is stationary in the normal, so
+  // its error is ~ |G|^2 / K (K: the pair's curvature radii, >= L/100 at aspect ratio 10):
+  // 1e-5 leaves it below 1e-8 L, while the normal and the points carry ~1e-5, which the next
+  // step corrects. contacts() and coordination_number() always query at kReportTolerance.
+  ContactOptions contact = {1e-5, 40, 4, false};
+  static constexpr double kReportTolerance = 1e-8;
 };
 
 /// Throws std::invalid_argument naming the first bad parameter and its value.

@@ -267,6 +267,9 @@ std::vector<McContact> MonteCarloPacking::contacts(double gap_tolerance) {
     auto it = std::lower_bound(pairs_.begin(), pairs_.end(), p, key_less);
     if (it != pairs_.end() && !key_less(p, *it)) p.cache = it->cache;
   }
+  // Reported contacts at a fixed accuracy, whatever the relaxation's kernel tolerance.
+  ContactOptions report = opt_.contact;
+  report.tolerance = std::min(report.tolerance, McOptions::kReportTolerance);
   std::vector<ContactResult> results(candidates.size());
   const long m = static_cast<long>(candidates.size());
 #pragma omp parallel for schedule(dynamic, 64) num_threads(thread_count()) if (m >= 2048)
@@ -274,7 +277,7 @@ std::vector<McContact> MonteCarloPacking::contacts(double gap_tolerance) {
     Pair& p = candidates[k];
     const Vec3 off = image_offset(p.shift);
     results[k] = contact(shapes_[p.i], origin_[p.i], quat_[p.i], shapes_[p.j], origin_[p.j] + off,
-                         quat_[p.j], &p.cache, opt_.contact);
+                         quat_[p.j], &p.cache, report);
   }
   std::vector<McContact> out;
   for (long k = 0; k < m; ++k) {

@@ -43,7 +43,7 @@ void for_each_option(const McOptions& o, F f) {
   f(o.relaxation, "relaxation");
   f(o.max_rotation, "max_rotation");
   f(o.skin, "skin");
-  f(o.contact.tolerance, "contact tolerance");
+  f(o.contact.tolerance, "kernel_tolerance");
   f(static_cast<double>(o.contact.max_iterations), "contact max_iterations");
   f(static_cast<double>(o.contact.cold_starts), "contact cold_starts");
   f(o.contact.verify_warm ? 1.0 : 0.0, "contact verify_warm");

@@ -68,14 +68,16 @@ Options: boundary "periodic"|"walls"; weight "pair" (w_ij = m_j/(m_i+m_j)) | "as
 (m_i/(m_i+m_j)); combine "sum"|"average" (1/n_i); update "jacobi" (parallel, order-free)
 | "sequential" (Gauss-Seidel in index order); relaxation omega in (0, 2]; max_rotation: cap
 on one step's angle (rad); skin: neighbour-list skin as a multiple of the mean
-equivalent radius; threads: 0 = OpenMP default. Results are bitwise reproducible
+equivalent radius; kernel_tolerance: the relaxation's contact-kernel residual, relative to
+the pair's size (depth error ~ its square; contacts() always uses 1e-8); threads: 0 = OpenMP
+default. Results are bitwise reproducible
 for a seed, independent of the thread count.)doc")
       .def(pyb::init([](const pyb::object& semi_axes, std::uint64_t seed, double phi0,
                         const std::string& boundary, const std::string& weight,
                         const std::string& combine, const std::string& update, bool rotation,
                         const std::string& growth, double growth_rate, int growth_window,
                         double growth_progress, double tolerance, double relaxation,
-                        double max_rotation, double skin, int threads,
+                        double max_rotation, double skin, double kernel_tolerance, int threads,
                         const pyb::object& positions,
                         const pyb::object& orientations, const pyb::object& box_size,
                         const pyb::object& box_lo) {
@@ -94,6 +96,7 @@ for a seed, independent of the thread count.)doc")
              o.relaxation = relaxation;
              o.max_rotation = max_rotation;
              o.skin = skin;
+             o.contact.tolerance = kernel_tolerance;
              o.threads = threads;
              const auto axes = semi_axes_rows(semi_axes);
              const bool given = !positions.is_none() || !orientations.is_none() ||
@@ -120,7 +123,8 @@ for a seed, independent of the thread count.)doc")
            pyb::arg("growth_progress") = GrowthSchedule{}.progress,
            pyb::arg("tolerance") = 1e-4, pyb::arg("relaxation") = McOptions{}.relaxation,
            pyb::arg("max_rotation") = McOptions{}.max_rotation,
-           pyb::arg("skin") = McOptions{}.skin, pyb::arg("threads") = 0,
+           pyb::arg("skin") = McOptions{}.skin,
+           pyb::arg("kernel_tolerance") = McOptions{}.contact.tolerance, pyb::arg("threads") = 0,
            pyb::arg("positions") = pyb::none(), pyb::arg("orientations") = pyb::none(),
            pyb::arg("box_size") = pyb::none(), pyb::arg("box_lo") = pyb::none())
       .def(

@@ -65,6 +65,12 @@ TEST(McOptions, BadParametersNameTheValue) {
   McOptions o;
   o.tolerance = 0.0;
   EXPECT_NE(message_of([&] { MonteCarloPacking(one, 0, o); }).find("tolerance"), std::string::npos);
+  for (double t : {0.0, -1e-6, 0.1}) {
+    McOptions k;
+    k.contact.tolerance = t;
+    EXPECT_NE(message_of([&] { MonteCarloPacking(one, 0, k); }).find("kernel_tolerance"),
+              std::string::npos);
+  }
   EXPECT_NE(message_of([&] { MonteCarloPacking({}, 0, McOptions{}); }).find("empty"),
             std::string::npos);
   EXPECT_NE(message_of([] { parse_weight("heavy"); }).find("'heavy'"), std::string::npos);
@@ -238,6 +244,30 @@ TEST(McPacking, MeanRelativeOverlapNeverNaNAtTheExtremes) {
   for (const Vec3& c : mc.centroids()) ASSERT_TRUE(is_finite(c));
   for (const Quat& q : mc.orientations()) ASSERT_NEAR(q.norm(), 1.0, 1e-12);
   EXPECT_LT(mc.overlap_history().back(), mc.overlap_history().front());
+}
+
+TEST(McPacking, LooseKernelToleranceKeepsTheDepthsAtTheExtremes) {
+  // The relaxation's default kernel tolerance (1e-5) against 1e-10, on the same deep-overlap
+  // start of needles, plates and spikes (aspect ratio 10, size ratio 12.5): the depth is
+  // stationary in the normal, so the first evaluation's mean relative overlap agrees to far
+  // better than the residual, with the same overlapping pairs.
+  const Axes needle{1.0, 1.0, 0.1, 0.1, 0.1, 0.1}, plate{1.0, 1.0, 1.0, 1.0, 0.1, 0.1};
+  const Axes spike{1.0, 0.1, 0.1, 0.1, 0.1, 0.1};
+  std::vector<Axes> axes;
+  for (int k = 0; k < 400; ++k)
+    axes.push_back(k % 20 == 0 ? scaled(plate, 2.5)
+                               : scaled(k % 3 == 0 ? needle : (k % 3 == 1 ? plate : spike),
+                                        k % 2 ? 0.2 : 1.0));
+  McOptions strict;
+  strict.contact.tolerance = 1e-10;
+  MonteCarloPacking loose(axes, 9), exact(axes, 9, strict);
+  ASSERT_EQ(loose.options().contact.tolerance, 1e-5);
+  loose.step(1);
+  exact.step(1);
+  ASSERT_GT(exact.overlap_count(), axes.size());
+  EXPECT_EQ(loose.overlap_count(), exact.overlap_count());
+  EXPECT_NEAR(loose.overlap_history()[0], exact.overlap_history()[0],
+              1e-10 * exact.overlap_history()[0]);
 }
 
 TEST(McPacking, WallsKeepTheRelaxedPackingInsideTheBox) {
