@@ -155,11 +155,19 @@ void BroadPhase::find_pairs(const Aabb* boxes, std::size_t n, double margin,
   for (std::size_t c = 0; c < nkey; ++c) cell_start_[c + 1] += cell_start_[c];
   entries_.resize(cell_start_[nkey]);
   cursor_.assign(cell_start_.begin(), cell_start_.end() - 1);
+  const double period[3] = {periodic_ ? size_[0] : 0.0, periodic_ ? size_[1] : 0.0,
+                            periodic_ ? size_[2] : 0.0};
   for (std::size_t b = 0; b < n; ++b) {
+    const Aabb& box = inflated_[b];
     for_cells(spans_[b], [&](std::size_t key, const std::int8_t* image) {
       Entry& e = entries_[cursor_[key]++];
+      for (int k = 0; k < 3; ++k) {
+        const double off = image[k] * period[k];  // 0 in open mode: the box exactly
+        e.lo[k] = box.lo[k] - off;
+        e.hi[k] = box.hi[k] - off;
+        e.image[k] = image[k];
+      }
       e.body = static_cast<std::uint32_t>(b);
-      for (int k = 0; k < 3; ++k) e.image[k] = image[k];
     });
   }
 
@@ -167,33 +175,25 @@ void BroadPhase::find_pairs(const Aabb* boxes, std::size_t n, double margin,
   // both boxes cover the cell, so that corner lies in it exactly when, along every axis, one
   // of the two starts there (first_p | first_q == 7). The grouping by `first` enumerates just
   // those pairs: group 7 meets every group, 3 meets 4, 5 and 6, 5 meets 2 and 6, 6 meets 1.
-  // The box test has no branches: every tested pair is written and kept if it overlaps.
+  // The box test has no branches: every tested pair of entries is written and kept if the
+  // boxes (as seen in the cell) overlap; bodies and images are looked up for the kept ones.
   static constexpr unsigned kMeets[][2] = {{0, 7}, {1, 7}, {2, 7}, {3, 7}, {4, 7}, {5, 7},
                                            {6, 7}, {3, 4}, {3, 5}, {3, 6}, {5, 6}, {1, 6},
                                            {2, 5}};
-  const double period[3] = {periodic_ ? size_[0] : 0.0, periodic_ ? size_[1] : 0.0,
-                            periodic_ ? size_[2] : 0.0};
-  const Aabb* box = inflated_.data();
+  const Entry* cell = entries_.data();
   std::size_t found = 0;
-  auto test_pair = [&](const Entry& ep, const Entry& eq) {
-    const bool swap = ep.body > eq.body;
-    const Entry& ei = swap ? eq : ep;
-    const Entry& ej = swap ? ep : eq;
-    const Aabb& bi = box[ei.body];
-    const Aabb& bj = box[ej.body];
-    CandidatePair& pair = scratch_[found];
-    pair.i = ei.body;
-    pair.j = ej.body;
-    bool overlap = true;
-    for (int k = 0; k < 3; ++k) {
-      // In this cell's frame body b is displaced by -image_b periods, so j is seen at
-      // image shift (image_i - image_j) relative to i.
-      const int shift = ei.image[k] - ej.image[k];
-      pair.shift[k] = static_cast<std::int8_t>(shift);
-      const double off = shift * period[k];
-      overlap &= (bi.lo[k] <= bj.hi[k] + off) & (bj.lo[k] + off <= bi.hi[k]);
+  auto test_range = [&](std::uint32_t p, std::uint32_t q0, std::uint32_t q1) {
+    const Entry& ep = cell[p];
+    const double lx = ep.lo[0], ly = ep.lo[1], lz = ep.lo[2];
+    const double hx = ep.hi[0], hy = ep.hi[1], hz = ep.hi[2];
+    Tested* out_pairs = scratch_.data();
+    for (std::uint32_t q = q0; q < q1; ++q) {
+      const Entry& eq = cell[q];
+      const bool overlap = (lx <= eq.hi[0]) & (eq.lo[0] <= hx) & (ly <= eq.hi[1]) &
+                           (eq.lo[1] <= hy) & (lz <= eq.hi[2]) & (eq.lo[2] <= hz);
+      out_pairs[found] = {p, q};
+      found += overlap ? 1 : 0;
     }
-    found += overlap ? 1 : 0;
   };
   if (scratch_.size() < 4 * n) scratch_.resize(4 * n);
   for (std::size_t c = 0; c < ncell; ++c) {
@@ -203,22 +203,39 @@ void BroadPhase::find_pairs(const Aabb* boxes, std::size_t n, double margin,
     // At most count (count - 1) / 2 tests, each writing one slot.
     const std::size_t bound = found + std::size_t(count) * (count - 1) / 2;
     if (scratch_.size() < bound) scratch_.resize(std::max(bound, 2 * scratch_.size()));
-    const Entry* cell = entries_.data();
-    for (std::uint32_t p = g[7]; p < g[8]; ++p)
-      for (std::uint32_t q = p + 1; q < g[8]; ++q) test_pair(cell[p], cell[q]);
+    for (std::uint32_t p = g[7]; p < g[8]; ++p) test_range(p, p + 1, g[8]);
     for (const auto& m : kMeets) {
       if (g[m[0]] == g[m[0] + 1] || g[m[1]] == g[m[1] + 1]) continue;
-      for (std::uint32_t p = g[m[0]]; p < g[m[0] + 1]; ++p)
-        for (std::uint32_t q = g[m[1]]; q < g[m[1] + 1]; ++q) test_pair(cell[p], cell[q]);
+      for (std::uint32_t p = g[m[0]]; p < g[m[0] + 1]; ++p) test_range(p, g[m[1]], g[m[1] + 1]);
     }
   }
+  // The kept pairs as (i < j, image of j relative to i): in a cell's frame body b is displaced
+  // by -image_b periods, so j is seen at image shift (image_i - image_j) relative to i.
+  auto candidate = [&](const Tested& t) {
+    const Entry& ep = cell[t.p];
+    const Entry& eq = cell[t.q];
+    const bool swap = ep.body > eq.body;
+    const Entry& ei = swap ? eq : ep;
+    const Entry& ej = swap ? ep : eq;
+    CandidatePair pair;
+    pair.i = ei.body;
+    pair.j = ej.body;
+    for (int k = 0; k < 3; ++k) pair.shift[k] = static_cast<std::int8_t>(ei.image[k] - ej.image[k]);
+    return pair;
+  };
   // Order by (i, j) in O(pairs): bucket by i (counting sort), then each short bucket by j.
   count_.assign(n + 1, 0);
-  for (std::size_t p = 0; p < found; ++p) ++count_[scratch_[p].i + 1];
+  for (std::size_t p = 0; p < found; ++p) {
+    const Tested& t = scratch_[p];
+    ++count_[std::min(cell[t.p].body, cell[t.q].body) + 1];
+  }
   for (std::size_t b = 0; b < n; ++b) count_[b + 1] += count_[b];
   out.resize(found);
   cursor_.assign(count_.begin(), count_.end() - 1);
-  for (std::size_t p = 0; p < found; ++p) out[cursor_[scratch_[p].i]++] = scratch_[p];
+  for (std::size_t p = 0; p < found; ++p) {
+    const CandidatePair c = candidate(scratch_[p]);
+    out[cursor_[c.i]++] = c;
+  }
   for (std::size_t b = 0; b < n; ++b) {
     CandidatePair* first = out.data() + count_[b];
     CandidatePair* last = out.data() + count_[b + 1];

@@ -53,19 +53,24 @@ class BroadPhase {
   bool periodic_ = false;
   Vec3 lo_, size_;
   double fixed_cell_ = 0.0, cell_ = 0.0;
-  // One (cell, body) entry and the periodic image the body is seen in there. Entries are
-  // sorted by (cell, first), where bit k of first says the box's lower corner lies in this
-  // cell's slab along axis k.
+  // One (cell, body) entry: the body's inflated box as seen in this cell, i.e. translated by
+  // -image periods (so a pair's test in a cell is a plain box test), the body and the image.
+  // Entries are sorted by (cell, first), where bit k of first says the box's lower corner lies
+  // in this cell's slab along axis k.
   struct Entry {
+    double lo[3], hi[3];
     std::uint32_t body;
     std::int8_t image[3];
+  };
+  struct Tested {  // a tested pair of entries, kept when the boxes overlap
+    std::uint32_t p, q;
   };
   struct Span {  // a box's cell range per axis, unwrapped, inclusive
     long c0[3], c1[3];
   };
   // Reused buffers.
   std::vector<std::uint32_t> cell_start_, cursor_, count_;  // cell_start_: per (cell, first)
-  std::vector<CandidatePair> scratch_;
+  std::vector<Tested> scratch_;
   std::vector<Span> spans_;
   std::vector<Entry> entries_;
   std::vector<double> extents_;
