@@ -236,8 +236,13 @@ def section_mc_dem(ctx):
     mat = _core.Material()
     for shape in SHAPES:
         semi = polyell.assembly(shape, ctx.n_mc, seed=ctx.seed)
-        mc = _core.MonteCarloPacking(semi, seed=ctx.seed, threads=1)
-        converged, mc_wall = timed(mc.run, max_steps=ctx.mc_cap)
+        # The MC takes about a second: timed five times (a fresh engine each), the median kept.
+        mc_walls = []
+        for _ in range(5):
+            mc = _core.MonteCarloPacking(semi, seed=ctx.seed, threads=1)
+            converged, wall = timed(mc.run, max_steps=ctx.mc_cap)
+            mc_walls.append(wall)
+        mc_wall = float(np.median(mc_walls))
         if (shape, ctx.n_mc) in DEPOSITS:  # the same deposit was run by the shapes section
             scene, reason, dem_wall = DEPOSITS[(shape, ctx.n_mc)]
         else:
@@ -245,7 +250,8 @@ def section_mc_dem(ctx):
                                                  threads=1, max_steps=ctx.dem_cap)
         lo, hi = container_bounds(scene)
         rows.append({
-            "shape": shape, "n": ctx.n_mc, "mc_seconds": mc_wall, "mc_steps": mc.steps,
+            "shape": shape, "n": ctx.n_mc, "mc_seconds": mc_wall,
+            "mc_seconds_runs": [round(w, 4) for w in mc_walls], "mc_steps": mc.steps,
             "mc_converged": bool(converged), "mc_packing_fraction": mc.packing_fraction,
             "mc_coordination": mc.coordination_number(),
             "dem_seconds": dem_wall, "dem_steps": scene.iteration, "dem_stop_reason": reason,

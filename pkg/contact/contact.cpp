@@ -53,7 +53,7 @@ inline double gaussian_radius(const SupportEval& e) {
   return std::sqrt(std::fmax(e.h11 * e.h22 - e.h12 * e.h12, 0.0));
 }
 
-ContactResult to_result(const GapSolution& s) {
+ContactResult to_result(const GapSolution& s, bool curvature) {
   ContactResult r;
   r.status = !s.converged ? ContactStatus::NotConverged
              : s.gap > 0.0 ? ContactStatus::Overlapping
@@ -62,8 +62,10 @@ ContactResult to_result(const GapSolution& s) {
   r.normal = s.normal;
   r.point_a = s.a.point;
   r.point_b = s.b.point;
-  r.radius_a = gaussian_radius(s.a);
-  r.radius_b = gaussian_radius(s.b);
+  if (curvature) {
+    r.radius_a = gaussian_radius(s.a);
+    r.radius_b = gaussian_radius(s.b);
+  }
   r.iterations = s.iterations;
   return r;
 }
@@ -164,11 +166,11 @@ ContactResult solve_pair(const SA& sa, const SB& sb, double length, ContactCache
     cache->normal = sol.normal;
     cache->valid = sol.converged;
   }
-  return to_result(sol);
+  return to_result(sol, opt.curvature);
 }
 
 template <class SB>
-ContactResult dispatch_a(const PolyEllipsoid& a, const Vec3& pa, const Quat& qa, const SB& sb,
+ContactResult dispatch_a(const PolyEllipsoid& a, const Vec3& pa, const Mat3& qa, const SB& sb,
                          double rb, ContactCache* cache, const ContactOptions& opt) {
   const double length = std::max(a.max_semi_axis(), rb);
   switch (a.kind()) {
@@ -186,6 +188,14 @@ ContactResult dispatch_a(const PolyEllipsoid& a, const Vec3& pa, const Quat& qa,
 
 ContactResult contact(const PolyEllipsoid& a, const Vec3& pa, const Quat& qa,
                       const PolyEllipsoid& b, const Vec3& pb, const Quat& qb,
+                      ContactCache* cache, const ContactOptions& opt) {
+  if (a.kind() == ShapeKind::Sphere && b.kind() == ShapeKind::Sphere)
+    return sphere_sphere_contact(a.max_semi_axis(), pa, b.max_semi_axis(), pb, cache);
+  return contact(a, pa, qa.to_matrix(), b, pb, qb.to_matrix(), cache, opt);
+}
+
+ContactResult contact(const PolyEllipsoid& a, const Vec3& pa, const Mat3& qa,
+                      const PolyEllipsoid& b, const Vec3& pb, const Mat3& qb,
                       ContactCache* cache, const ContactOptions& opt) {
   const double rb = b.max_semi_axis();
   switch (b.kind()) {

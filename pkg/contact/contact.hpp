@@ -27,6 +27,9 @@ struct ContactOptions {
   int max_iterations = 40;   // Newton iterations per start
   int cold_starts = 8;       // Newton runs from the best distinct seeds on a cold query
   bool verify_warm = false;  // also run the cold global search on warm-started queries
+  bool curvature = true;     // compute radius_a and radius_b (else left 0, except on the
+                             // analytic sphere pair): the Hertz law needs them, the Monte Carlo
+                             // moves do not
 };
 
 /// Warm-start cache carried by a persistent contact (one per pair).
@@ -54,6 +57,11 @@ struct ContactResult {
 /// Inputs are not validated here (hot path): use validate_pose at the API boundary.
 ContactResult contact(const PolyEllipsoid& a, const Vec3& pos_a, const Quat& quat_a,
                       const PolyEllipsoid& b, const Vec3& pos_b, const Quat& quat_b,
+                      ContactCache* cache = nullptr, const ContactOptions& options = {});
+/// The same query with the orientations given as rotation matrices (shape -> world), for
+/// callers that keep them: bitwise the quaternion form's result for rot = quat.to_matrix().
+ContactResult contact(const PolyEllipsoid& a, const Vec3& pos_a, const Mat3& rot_a,
+                      const PolyEllipsoid& b, const Vec3& pos_b, const Mat3& rot_b,
                       ContactCache* cache = nullptr, const ContactOptions& options = {});
 
 /// Two spheres of radii ra, rb centred at ca, cb: the analytic contact() of two spheres

@@ -49,10 +49,12 @@ struct PosedOctantShape {
   double a2[6];   // squared semi-axes (x+, x-, y+, y-, z+, z-)
   Vec3 centroid_local;  // shape frame
 
-  PosedOctantShape(const PolyEllipsoid& s, const Vec3& o, const Quat& q)
-      : origin(o), rot(q.to_matrix()), centroid_local(s.centroid()) {
+  PosedOctantShape(const PolyEllipsoid& s, const Vec3& o, const Mat3& r)
+      : origin(o), rot(r), centroid_local(s.centroid()) {
     for (int i = 0; i < 6; ++i) a2[i] = s.semi_axes()[i] * s.semi_axes()[i];
   }
+  PosedOctantShape(const PolyEllipsoid& s, const Vec3& o, const Quat& q)
+      : PosedOctantShape(s, o, q.to_matrix()) {}
 
   Vec3 squares_for(const Vec3& nl) const {
     if (Symmetric) return {a2[0], a2[2], a2[4]};

@@ -45,7 +45,8 @@ struct McOptions {
   // its error is ~ |G|^2 / K (K: the pair's curvature radii, >= L/100 at aspect ratio 10):
   // 1e-5 leaves it below 1e-8 L, while the normal and the points carry ~1e-5, which the next
   // step corrects. contacts() and coordination_number() always query at kReportTolerance.
-  ContactOptions contact = {1e-5, 40, 4, false};
+  // The moves need no curvature radii.
+  ContactOptions contact = {1e-5, 40, 4, false, false};
   static constexpr double kReportTolerance = 1e-8;
 };
 

@@ -253,8 +253,8 @@ void MonteCarloPacking::evaluate_pairs() {
       continue;
     }
     if (separated(p, off)) continue;
-    const ContactResult r = contact(shapes_[p.i], origin_[p.i], quat_[p.i], shapes_[p.j],
-                                    origin_[p.j] + off, quat_[p.j], &p.cache, opt_.contact);
+    const ContactResult r = contact(shapes_[p.i], origin_[p.i], rot_[p.i], shapes_[p.j],
+                                    origin_[p.j] + off, rot_[p.j], &p.cache, opt_.contact);
     // A non-finite answer (never expected) is dropped rather than poisoning the packing.
     if (!(std::isfinite(r.depth) && r.depth > 0.0 && is_finite(r.normal) &&
           is_finite(r.point_a) && is_finite(r.point_b)))

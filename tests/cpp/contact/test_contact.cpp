@@ -177,6 +177,35 @@ TEST(Contact, SwappingBodiesGivesSameDepthAndOppositeNormal) {
   EXPECT_GT(opposite, 280);
 }
 
+TEST(Contact, MatrixPosesAndNoCurvatureGiveTheQuaternionResultBitwise) {
+  // contact() on rotation matrices is the quaternion query for R = q.to_matrix(), cold and
+  // warm; curvature = false only leaves the radii out (the analytic sphere pair keeps them).
+  test::Rng rng(7);
+  ContactOptions plain;
+  plain.curvature = false;
+  for (int i = 0; i < 200; ++i) {
+    const PairCase c = random_pair(rng, i);
+    ContactCache cq, cm;
+    for (int pass = 0; pass < 2; ++pass) {  // cold, then warm from the cache
+      const ContactResult q = contact(c.a, c.pa, c.qa, c.b, c.pb, c.qb, &cq);
+      const ContactResult m =
+          contact(c.a, c.pa, c.qa.to_matrix(), c.b, c.pb, c.qb.to_matrix(), &cm, plain);
+      ASSERT_EQ(q.depth, m.depth) << "pair " << i << " pass " << pass;
+      ASSERT_EQ(q.iterations, m.iterations) << "pair " << i;
+      for (int k = 0; k < 3; ++k) {
+        ASSERT_EQ(q.normal[k], m.normal[k]);
+        ASSERT_EQ(q.point_a[k], m.point_a[k]);
+        ASSERT_EQ(q.point_b[k], m.point_b[k]);
+      }
+      EXPECT_TRUE(q.radius_a > 0.0 && q.radius_b > 0.0);
+      if (c.a.kind() != ShapeKind::Sphere || c.b.kind() != ShapeKind::Sphere) {
+        EXPECT_EQ(m.radius_a, 0.0);
+        EXPECT_EQ(m.radius_b, 0.0);
+      }
+    }
+  }
+}
+
 TEST(Contact, RigidMotionLeavesDepthUnchanged) {
   test::Rng rng(5);
   for (int i = 0; i < 300; ++i) {
