@@ -56,6 +56,8 @@ void validate(const McOptions& o) {
   if (!(std::isfinite(o.max_rotation) && o.max_rotation > 0.0))
     bad_value("max_rotation", "finite and > 0", o.max_rotation);
   if (!(std::isfinite(o.skin) && o.skin >= 0.0)) bad_value("skin", "finite and >= 0", o.skin);
+  if (!(std::isfinite(o.max_skin) && o.max_skin >= o.skin))
+    bad_value("max_skin", "finite and >= skin", o.max_skin);
   if (o.threads < 0) bad_value("threads", ">= 0", o.threads);
   if (!(o.contact.tolerance > 0.0 && o.contact.tolerance <= 1e-2))
     bad_value("kernel_tolerance", "in (0, 1e-2]", o.contact.tolerance);

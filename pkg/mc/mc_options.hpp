@@ -39,6 +39,9 @@ struct McOptions {
   double skin = 0.1;            // neighbour-list skin, x mean equivalent radius, >= 0: candidate
                                 // pairs are rebuilt only when the particles' accumulated
                                 // surface displacement could close it
+  double max_skin = 0.8;        // the skin adapts between skin and max_skin (x mean radius,
+                                // >= skin; = skin: fixed): x1.2 after a list that lasted <= 2
+                                // steps, /1.2 after one that lasted >= 4
   int threads = 0;              // OpenMP threads; 0 = the OpenMP default
   // Kernel options of the relaxation's pair queries. The tolerance is on the tangential
   // residual |G| (x the larger bounding radius L); the depth is stationary in the normal, so

@@ -55,7 +55,8 @@ void MonteCarloPacking::init(const std::vector<std::array<double, 6>>& semi_axes
     const Mat3 d = Mat3::diagonal(mass_[i] / lam.x, mass_[i] / lam.y, mass_[i] / lam.z);
     inv_inertia_local_[i] = p * d * p.transposed();
   }
-  skin_ = opt_.skin * mean_radius;
+  skin_ = skin_min_ = opt_.skin * mean_radius;
+  skin_max_ = std::max(opt_.max_skin, opt_.skin) * mean_radius;
   growth_ = GrowthController(opt_.growth);
   origin_.resize(n);
   rot_.resize(n);
@@ -203,7 +204,10 @@ long MonteCarloPacking::step(long k) {
     const bool rebuild = needs_rebuild();
     if (rebuild) wrap();
     update_poses();
-    if (rebuild) merge_pairs(skin_);
+    if (rebuild) {
+      adapt_skin();
+      merge_pairs(skin_);
+    }
     evaluate_pairs();
     evaluate_walls();
     const double eps = reduce_overlap();

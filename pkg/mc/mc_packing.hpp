@@ -12,7 +12,9 @@
 //      boxes), no surface point of i has moved further than
 //          delta_i = |c_i - c_i^ref| + 2 sin(theta_i / 2) reach_i
 //      (theta_i: angle of q_i q_i^ref*, reach_i: centroid-to-surface bound), and the list is
-//      rebuilt when the two largest delta_i add up to 2 skin;
+//      rebuilt when the two largest delta_i add up to 2 skin. The skin adapts at each rebuild
+//      between options().skin and max_skin (x mean radius): x1.2 after a list that lasted at
+//      most two steps, /1.2 after one that lasted four or more;
 //   2. eps = mean over overlapping pairs (and wall contacts) of the relative overlap
 //            depth_ij / (R_i + R_j)    (R: volume-equivalent radius; a wall counts as a mirror
 //            image, depth / (2 R_i)); eps = 0 without overlaps. eps is recorded every step;
@@ -140,6 +142,7 @@ class MonteCarloPacking {
   void update_poses();
   void find_candidates(double margin, std::vector<Pair>& out);
   void merge_pairs(double margin);
+  void adapt_skin();
   bool needs_rebuild() const;
   void set_reference_poses();
   double support(std::size_t i, const Vec3& n) const;
@@ -173,7 +176,9 @@ class MonteCarloPacking {
   double total_volume_ = 0.0;
   double max_extent_ = 0.0;  // largest bounding diameter
   double max_reach_ = 0.0;   // largest centroid-to-surface distance bound
-  double skin_ = 0.0;        // m
+  double skin_ = 0.0;        // m, of the current candidate list
+  double skin_min_ = 0.0, skin_max_ = 0.0;  // m: options().skin, max_skin x mean radius
+  long last_rebuild_ = 0;    // step of the last rebuild
   std::vector<double> reach_;
   std::vector<Vec3> ref_centroid_;  // centroids at the last rebuild, grown with the box
   std::vector<Quat> ref_quat_;      // orientations at the last rebuild

@@ -7,7 +7,7 @@
 // saved order (the receiving engine is renumbered into it, as if built in it) before loading.
 // Saved: the poses (centroids as stored, unwrapped between rebuilds), the box, the
 // neighbour-list bookkeeping (the reference poses of the last rebuild, the rebuild flag and
-// count), the candidate pairs with their periodic images and warm-start normals, the growth
+// count, the adaptive skin and the step of the last rebuild), the candidate pairs with their periodic images and warm-start normals, the growth
 // controller's memory, the overlap and packing-fraction histories and the convergence flag. Not saved, recomputed: the
 // world-frame poses, boxes and mobilities (functions of the poses) and the per-step buffers.
 // The constants the moves depend on (semi-axes and every option but the thread count) are
@@ -23,7 +23,7 @@ namespace polyell {
 namespace {
 
 constexpr const char* kKind = "MonteCarloPacking";
-constexpr std::uint32_t kVersion = 2;
+constexpr std::uint32_t kVersion = 3;
 
 // The options as numbers, in a fixed order with their names (threads excluded: a snapshot
 // resumes on any thread count the caller picks).
@@ -43,6 +43,7 @@ void for_each_option(const McOptions& o, F f) {
   f(o.relaxation, "relaxation");
   f(o.max_rotation, "max_rotation");
   f(o.skin, "skin");
+  f(o.max_skin, "max_skin");
   f(o.contact.tolerance, "kernel_tolerance");
   f(static_cast<double>(o.contact.max_iterations), "contact max_iterations");
   f(static_cast<double>(o.contact.cold_starts), "contact cold_starts");
@@ -75,6 +76,8 @@ std::string MonteCarloPacking::save_state() const {
   w.put_all(ref_quat_);
   w.put(rebuild_);
   w.put(static_cast<std::int64_t>(rebuilds_));
+  w.put(skin_);
+  w.put(static_cast<std::int64_t>(last_rebuild_));
   w.put_all(pairs_, [](SnapshotWriter& sw, const Pair& p) {
     sw.put(p.i);
     sw.put(p.j);
@@ -141,6 +144,10 @@ void MonteCarloPacking::load_state(const std::string& snapshot) {
   r.get_all(ref_quat, n, quat4);
   const bool rebuild = r.get_bool();
   const long rebuilds = r.get_i64();
+  const double skin = r.get_double();
+  if (!(skin >= skin_min_ && skin <= skin_max_))
+    r.fail("neighbour-list skin " + std::to_string(skin) + " m outside [skin, max_skin]");
+  const long last_rebuild = r.get_i64();
   std::vector<Pair> pairs(r.get_count_any(2 * 8 + 3 * 8 + 3 * 8 + 1));
   for (Pair& p : pairs) {
     p.i = r.get_u32();
@@ -177,6 +184,8 @@ void MonteCarloPacking::load_state(const std::string& snapshot) {
   ref_quat_.swap(ref_quat);
   rebuild_ = rebuild;
   rebuilds_ = rebuilds;
+  skin_ = skin;
+  last_rebuild_ = last_rebuild;
   pairs_.swap(pairs);
   growth_.restore(ref_step, ref_eps);
   eps_history_.swap(eps);

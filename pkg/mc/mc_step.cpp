@@ -152,6 +152,28 @@ void MonteCarloPacking::find_candidates(double margin, std::vector<Pair>& out) {
           }
 }
 
+void MonteCarloPacking::adapt_skin() {
+  // A list that lasted at most two steps paid a rebuild for little: widen the skin by 1.2 (up
+  // to max_skin); one that lasted four or more narrows it back (down to skin). Large early
+  // moves then rebuild less often, the slow final approach evaluates fewer pairs.
+  constexpr double kFactor = 1.2;
+  const long lasted = steps() - last_rebuild_;
+  last_rebuild_ = steps();
+  double skin = skin_;
+  if (lasted <= 2) skin = std::min(skin * kFactor, skin_max_);
+  else if (lasted >= 4) skin = std::max(skin / kFactor, skin_min_);
+  if (opt_.boundary == McBoundary::Periodic && skin > skin_) {
+    // Keep every inflated box (width w + 2 skin) under half the period along each axis, as
+    // find_candidates' fast path needs; a widening never goes below the current skin.
+    Vec3 widest;
+    for (const Aabb& b : aabb_)
+      for (int k = 0; k < 3; ++k) widest[k] = std::max(widest[k], b.hi[k] - b.lo[k]);
+    for (int k = 0; k < 3; ++k) skin = std::min(skin, 0.49 * (0.5 * box_size_[k] - widest[k]));
+    skin = std::max(skin, skin_);
+  }
+  skin_ = skin;
+}
+
 bool MonteCarloPacking::needs_rebuild() const {
   if (rebuild_) return true;
   // The two largest surface displacements since the rebuild (mc_packing.hpp, step 1).

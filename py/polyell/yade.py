@@ -39,7 +39,7 @@ def _api():
 
 _MC_OPTIONS = ("phi0", "boundary", "weight", "combine", "update", "rotation", "growth",
                "growth_rate", "growth_window", "growth_progress", "tolerance", "relaxation",
-               "max_rotation", "skin", "kernel_tolerance", "threads")
+               "max_rotation", "skin", "max_skin", "kernel_tolerance", "threads")
 
 
 def monte_carlo(semi_axes, seed: int = 0, *, density: float = 2650.0, substeps: int = 10,

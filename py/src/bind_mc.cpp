@@ -67,8 +67,9 @@ converged when eps < tolerance.
 Options: boundary "periodic"|"walls"; weight "pair" (w_ij = m_j/(m_i+m_j)) | "as-written"
 (m_i/(m_i+m_j)); combine "sum"|"average" (1/n_i); update "jacobi" (parallel, order-free)
 | "sequential" (Gauss-Seidel in index order); relaxation omega in (0, 2]; max_rotation: cap
-on one step's angle (rad); skin: neighbour-list skin as a multiple of the mean
-equivalent radius; kernel_tolerance: the relaxation's contact-kernel residual, relative to
+on one step's angle (rad); skin, max_skin: bounds of the neighbour-list skin as multiples of
+the mean equivalent radius (it widens x1.2 after a list that lasted <= 2 steps and narrows
+after one that lasted >= 4; max_skin = skin fixes it); kernel_tolerance: the relaxation's contact-kernel residual, relative to
 the pair's size (depth error ~ its square; contacts() always uses 1e-8); threads: 0 = OpenMP
 default. Results are bitwise reproducible
 for a seed, independent of the thread count.)doc")
@@ -77,7 +78,8 @@ for a seed, independent of the thread count.)doc")
                         const std::string& combine, const std::string& update, bool rotation,
                         const std::string& growth, double growth_rate, int growth_window,
                         double growth_progress, double tolerance, double relaxation,
-                        double max_rotation, double skin, double kernel_tolerance, int threads,
+                        double max_rotation, double skin, double max_skin,
+                        double kernel_tolerance, int threads,
                         const pyb::object& positions,
                         const pyb::object& orientations, const pyb::object& box_size,
                         const pyb::object& box_lo) {
@@ -96,6 +98,7 @@ for a seed, independent of the thread count.)doc")
              o.relaxation = relaxation;
              o.max_rotation = max_rotation;
              o.skin = skin;
+             o.max_skin = max_skin;
              o.contact.tolerance = kernel_tolerance;
              o.threads = threads;
              const auto axes = semi_axes_rows(semi_axes);
@@ -123,7 +126,7 @@ for a seed, independent of the thread count.)doc")
            pyb::arg("growth_progress") = GrowthSchedule{}.progress,
            pyb::arg("tolerance") = 1e-4, pyb::arg("relaxation") = McOptions{}.relaxation,
            pyb::arg("max_rotation") = McOptions{}.max_rotation,
-           pyb::arg("skin") = McOptions{}.skin,
+           pyb::arg("skin") = McOptions{}.skin, pyb::arg("max_skin") = McOptions{}.max_skin,
            pyb::arg("kernel_tolerance") = McOptions{}.contact.tolerance, pyb::arg("threads") = 0,
            pyb::arg("positions") = pyb::none(), pyb::arg("orientations") = pyb::none(),
            pyb::arg("box_size") = pyb::none(), pyb::arg("box_lo") = pyb::none())

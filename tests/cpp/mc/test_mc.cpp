@@ -71,6 +71,10 @@ TEST(McOptions, BadParametersNameTheValue) {
     EXPECT_NE(message_of([&] { MonteCarloPacking(one, 0, k); }).find("kernel_tolerance"),
               std::string::npos);
   }
+  McOptions narrow;
+  narrow.max_skin = 0.5 * narrow.skin;
+  EXPECT_NE(message_of([&] { MonteCarloPacking(one, 0, narrow); }).find("max_skin"),
+            std::string::npos);
   EXPECT_NE(message_of([&] { MonteCarloPacking({}, 0, McOptions{}); }).find("empty"),
             std::string::npos);
   EXPECT_NE(message_of([] { parse_weight("heavy"); }).find("'heavy'"), std::string::npos);
@@ -268,6 +272,47 @@ TEST(McPacking, LooseKernelToleranceKeepsTheDepthsAtTheExtremes) {
   EXPECT_EQ(loose.overlap_count(), exact.overlap_count());
   EXPECT_NEAR(loose.overlap_history()[0], exact.overlap_history()[0],
               1e-10 * exact.overlap_history()[0]);
+}
+
+TEST(McPacking, AdaptiveSkinNeverMissesAnOverlap) {
+  // Before every step, an independent query (a fresh broad phase, contacts()) counts the
+  // overlapping pairs of the configuration that step evaluates: the candidate list, with the
+  // skin widened while the early moves are large, must find every one of them. Spheres (exact
+  // on both paths) and prolates (the queries' tolerances differ: grazing pairs aside).
+  for (const bool spheres : {true, false}) {
+    std::vector<Axes> axes;
+    for (int k = 0; k < 400; ++k) {
+      const double r = 0.6 + 0.8 * (k % 7) / 6.0;
+      axes.push_back(spheres ? sphere_axes(r) : scaled({1.0, 1.0, 0.4, 0.4, 0.4, 0.4}, r));
+    }
+    MonteCarloPacking mc(axes, 3);
+    for (int s = 0; s < 80 && !mc.converged(); ++s) {
+      std::size_t expected = 0, grazing = 0;
+      for (const McContact& c : mc.contacts(0.0)) {
+        expected += c.depth > 0.0 ? 1 : 0;
+        grazing += std::fabs(c.depth) < 1e-9 ? 1 : 0;
+      }
+      mc.step(1);
+      EXPECT_NEAR(static_cast<double>(mc.overlap_count()), static_cast<double>(expected),
+                  static_cast<double>(grazing))
+          << (spheres ? "spheres" : "prolates") << ", step " << s;
+    }
+    EXPECT_GT(mc.rebuilds(), 10);
+  }
+}
+
+TEST(McPacking, AdaptiveSkinRebuildsLessWithTheSamePacking) {
+  // The dense start rebuilds at nearly every step with the fixed skin; the adaptive one
+  // rebuilds less and relaxes to the same packing fraction.
+  std::vector<Axes> axes;
+  for (int k = 0; k < 500; ++k) axes.push_back(sphere_axes(0.8 + 0.4 * (k % 5) / 4.0));
+  McOptions fixed;
+  fixed.max_skin = fixed.skin;
+  MonteCarloPacking a(axes, 8), f(axes, 8, fixed);
+  ASSERT_TRUE(a.run(5000));
+  ASSERT_TRUE(f.run(5000));
+  EXPECT_LT(a.rebuilds(), 0.8 * f.rebuilds());
+  EXPECT_NEAR(a.packing_fraction(), f.packing_fraction(), 2e-3);
 }
 
 TEST(McPacking, WallsKeepTheRelaxedPackingInsideTheBox) {
