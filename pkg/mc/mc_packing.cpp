@@ -66,6 +66,15 @@ void MonteCarloPacking::init(const std::vector<std::array<double, 6>>& semi_axes
   aabb_.resize(n);
   walls_.resize(n);
   adj_start_.resize(n + 1);
+  // The per-pair buffers reach ~5-15 pairs per particle: reserved once (address space only,
+  // pages are touched when used), they never move while they grow.
+  const std::size_t pairs = 16 * n;
+  pairs_.reserve(pairs);
+  next_pairs_.reserve(pairs);
+  candidates_.reserve(pairs);
+  slots_.reserve(pairs);
+  moves_.reserve(pairs);
+  hits_.reserve(pairs);
   cursor_.resize(n);
 }
 
@@ -259,8 +268,15 @@ std::vector<McContact> MonteCarloPacking::contacts(double gap_tolerance) {
     throw std::invalid_argument("gap_tolerance must be finite and >= 0, got " +
                                 std::to_string(gap_tolerance));
   update_poses();
-  std::vector<Pair> candidates;
-  find_candidates(0.5 * gap_tolerance, candidates);
+  std::vector<CandidatePair> found;
+  find_candidates(0.5 * gap_tolerance, found);
+  std::vector<Pair> candidates(found.size());
+  for (std::size_t k = 0; k < found.size(); ++k) {
+    candidates[k].i = found[k].i;
+    candidates[k].j = found[k].j;
+    std::copy(found[k].shift, found[k].shift + 3, candidates[k].shift);
+    candidates[k].cache = ContactCache{};
+  }
   // Warm starts from the relaxation's caches where the pair is known.
   auto key_less = [](const Pair& a, const Pair& b) {
     if (a.i != b.i) return a.i < b.i;

@@ -11,7 +11,8 @@
 //      last rebuild carried through the growth (affine, so it only widens the gaps between
 //      boxes), no surface point of i has moved further than
 //          delta_i = |c_i - c_i^ref| + 2 sin(theta_i / 2) reach_i
-//      (theta_i: angle of q_i q_i^ref*, reach_i: centroid-to-surface bound), and the list is
+//      (theta_i: angle of q_i q_i^ref*, reach_i: centroid-to-surface bound; no rotation term
+//      for a sphere, which occupies the same ball however it turns), and the list is
 //      rebuilt when the two largest delta_i add up to 2 skin. The skin adapts at each rebuild
 //      between options().skin and max_skin (x mean radius): x1.2 after a list that lasted at
 //      most two steps, /1.2 after one that lasted four or more;
@@ -140,7 +141,7 @@ class MonteCarloPacking {
   void check_box() const;
   // Phases of a step (mc_step.cpp).
   void update_poses();
-  void find_candidates(double margin, std::vector<Pair>& out);
+  void find_candidates(double margin, std::vector<CandidatePair>& out);
   void merge_pairs(double margin);
   void adapt_skin();
   bool needs_rebuild() const;
@@ -193,6 +194,7 @@ class MonteCarloPacking {
   std::vector<CandidatePair> candidates_;
   std::vector<Pair> pairs_, next_pairs_;
   std::vector<PairSlot> slots_;
+  std::vector<std::uint32_t> hits_;  // overlapping pairs of the last evaluation, in pair order
   std::vector<McPairMove> moves_;  // per pair, valid where its slot is overlapping
   std::vector<WallSlot> walls_;
   std::vector<std::uint32_t> adj_start_, adj_, cursor_;  // CSR: per particle, (pair << 1) | side

@@ -101,7 +101,7 @@ void MonteCarloPacking::update_poses() {
   }
 }
 
-void MonteCarloPacking::find_candidates(double margin, std::vector<Pair>& out) {
+void MonteCarloPacking::find_candidates(double margin, std::vector<CandidatePair>& out) {
   out.clear();
   const std::size_t n = size();
   const bool periodic = opt_.boundary == McBoundary::Periodic;
@@ -123,15 +123,7 @@ void MonteCarloPacking::find_candidates(double margin, std::vector<Pair>& out) {
     } else {
       broad_phase_.set_open();
     }
-    broad_phase_.find_pairs(aabb_.data(), n, margin, candidates_);
-    for (const CandidatePair& c : candidates_) {
-      Pair p;
-      p.i = c.i;
-      p.j = c.j;
-      std::copy(c.shift, c.shift + 3, p.shift);
-      p.cache = ContactCache{};
-      out.push_back(p);
-    }
+    broad_phase_.find_pairs(aabb_.data(), n, margin, out);
     return;
   }
   // A box under two box widths: a pair may touch through several images, which the
@@ -141,13 +133,12 @@ void MonteCarloPacking::find_candidates(double margin, std::vector<Pair>& out) {
       for (std::int8_t sx = -1; sx <= 1; ++sx)
         for (std::int8_t sy = -1; sy <= 1; ++sy)
           for (std::int8_t sz = -1; sz <= 1; ++sz) {
-            Pair p;
+            CandidatePair p;
             p.i = i;
             p.j = j;
             p.shift[0] = sx;
             p.shift[1] = sy;
             p.shift[2] = sz;
-            p.cache = ContactCache{};
             if (boxes_overlap(aabb_[i], aabb_[j], image_offset(p.shift), margin)) out.push_back(p);
           }
 }
@@ -180,14 +171,16 @@ bool MonteCarloPacking::needs_rebuild() const {
   double first = 0.0, second = 0.0;
   const std::size_t n = size();
   for (std::size_t i = 0; i < n; ++i) {
-    const Quat& q = quat_[i];
-    const Quat& p = ref_quat_[i];
-    // Vector part of q p*: its length is sin(theta / 2).
-    const double vx = -q.w * p.x + q.x * p.w - q.y * p.z + q.z * p.y;
-    const double vy = -q.w * p.y + q.x * p.z + q.y * p.w - q.z * p.x;
-    const double vz = -q.w * p.z - q.x * p.y + q.y * p.x + q.z * p.w;
-    const double delta = norm(centroid_[i] - ref_centroid_[i]) +
-                         2.0 * std::sqrt(vx * vx + vy * vy + vz * vz) * reach_[i];
+    double delta = norm(centroid_[i] - ref_centroid_[i]);
+    if (!sphere_[i]) {  // a sphere occupies the same ball however it turns
+      const Quat& q = quat_[i];
+      const Quat& p = ref_quat_[i];
+      // Vector part of q p*: its length is sin(theta / 2).
+      const double vx = -q.w * p.x + q.x * p.w - q.y * p.z + q.z * p.y;
+      const double vy = -q.w * p.y + q.x * p.z + q.y * p.w - q.z * p.x;
+      const double vz = -q.w * p.z - q.x * p.y + q.y * p.x + q.z * p.w;
+      delta += 2.0 * std::sqrt(vx * vx + vy * vy + vz * vz) * reach_[i];
+    }
     if (delta > second) {
       second = std::min(delta, first);
       first = std::max(delta, first);
@@ -202,18 +195,26 @@ void MonteCarloPacking::set_reference_poses() {
 }
 
 void MonteCarloPacking::merge_pairs(double margin) {
-  find_candidates(margin, next_pairs_);
+  find_candidates(margin, candidates_);
   set_reference_poses();
   rebuild_ = false;
   ++rebuilds_;
-  // Both lists are sorted by (i, j, shift): carry each surviving pair's warm-start cache.
+  // Both lists are sorted by (i, j, shift): the new pairs carry the warm-start caches of the
+  // surviving ones.
+  next_pairs_.resize(candidates_.size());
   std::size_t o = 0;
-  for (Pair& p : next_pairs_) {
+  for (std::size_t k = 0; k < candidates_.size(); ++k) {
+    const CandidatePair& c = candidates_[k];
+    Pair& p = next_pairs_[k];
+    p.i = c.i;
+    p.j = c.j;
+    std::copy(c.shift, c.shift + 3, p.shift);
     while (o < pairs_.size() &&
            key_less(pairs_[o].i, pairs_[o].j, pairs_[o].shift, p.i, p.j, p.shift))
       ++o;
-    if (o < pairs_.size() && !key_less(p.i, p.j, p.shift, pairs_[o].i, pairs_[o].j, pairs_[o].shift))
-      p.cache = pairs_[o].cache;
+    const bool kept =
+        o < pairs_.size() && !key_less(p.i, p.j, p.shift, pairs_[o].i, pairs_[o].j, pairs_[o].shift);
+    p.cache = kept ? pairs_[o].cache : ContactCache{};
   }
   pairs_.swap(next_pairs_);
 }
@@ -252,7 +253,8 @@ void MonteCarloPacking::evaluate_pairs() {
     PairSlot& slot = slots_[k];
     slot.overlapping = false;
     slot.relative = 0.0;
-    const Vec3 off = image_offset(p.shift);
+    // Most pairs are inside the box: no image offset to form.
+    const Vec3 off = (p.shift[0] | p.shift[1] | p.shift[2]) ? image_offset(p.shift) : Vec3{};
     if (sphere_[p.i] & sphere_[p.j]) {
       // Two spheres: the centre distance decides, contact()'s own analytic path gives the
       // depth, and the move has no rotation (the normal passes through both centres).
@@ -320,12 +322,15 @@ void MonteCarloPacking::evaluate_walls() {
 }
 
 double MonteCarloPacking::reduce_overlap() {
+  // Also lists the overlapping pairs, in pair order, for the moves.
   double sum = 0.0;
   std::size_t count = 0;
-  for (const PairSlot& s : slots_) {
-    if (!s.overlapping) continue;
-    sum += s.relative;
+  hits_.clear();
+  for (std::size_t k = 0; k < slots_.size(); ++k) {
+    if (!slots_[k].overlapping) continue;
+    sum += slots_[k].relative;
     ++count;
+    hits_.push_back(static_cast<std::uint32_t>(k));
   }
   if (opt_.boundary == McBoundary::Walls) {
     for (const WallSlot& w : walls_) {
@@ -358,20 +363,16 @@ void MonteCarloPacking::move_jacobi() {
   // CSR of the overlapping pairs per particle, in pair order (deterministic sums).
   const std::size_t n = size();
   std::fill(adj_start_.begin(), adj_start_.end(), 0u);
-  std::size_t entries = 0;
-  for (std::size_t k = 0; k < pairs_.size(); ++k) {
-    if (!slots_[k].overlapping) continue;
+  for (const std::uint32_t k : hits_) {
     ++adj_start_[pairs_[k].i + 1];
     ++adj_start_[pairs_[k].j + 1];
-    entries += 2;
   }
   for (std::size_t i = 0; i < n; ++i) adj_start_[i + 1] += adj_start_[i];
-  adj_.resize(entries);
+  adj_.resize(2 * hits_.size());
   std::copy(adj_start_.begin(), adj_start_.end() - 1, cursor_.begin());
-  for (std::size_t k = 0; k < pairs_.size(); ++k) {
-    if (!slots_[k].overlapping) continue;
-    adj_[cursor_[pairs_[k].i]++] = static_cast<std::uint32_t>(k << 1);
-    adj_[cursor_[pairs_[k].j]++] = static_cast<std::uint32_t>((k << 1) | 1u);
+  for (const std::uint32_t k : hits_) {
+    adj_[cursor_[pairs_[k].i]++] = k << 1;
+    adj_[cursor_[pairs_[k].j]++] = (k << 1) | 1u;
   }
   const bool walls = opt_.boundary == McBoundary::Walls;
   const long nl = static_cast<long>(n);
