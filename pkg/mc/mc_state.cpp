@@ -7,8 +7,9 @@
 // saved order (the receiving engine is renumbered into it, as if built in it) before loading.
 // Saved: the poses (centroids as stored, unwrapped between rebuilds), the box, the
 // neighbour-list bookkeeping (the reference poses of the last rebuild, the rebuild flag and
-// count, the adaptive skin and the step of the last rebuild), the candidate pairs with their periodic images and warm-start normals, the growth
-// controller's memory, the overlap and packing-fraction histories and the convergence flag. Not saved, recomputed: the
+// count, the adaptive skin and the step of the last rebuild), the candidate pairs with their
+// periodic images and warm-start normals, the growth controller's memory, the overlap and
+// packing-fraction histories and the convergence flag. Not saved, recomputed: the
 // world-frame poses, boxes and mobilities (functions of the poses) and the per-step buffers.
 // The constants the moves depend on (semi-axes and every option but the thread count) are
 // saved too and must match the receiving engine.

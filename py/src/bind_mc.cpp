@@ -69,10 +69,10 @@ Options: boundary "periodic"|"walls"; weight "pair" (w_ij = m_j/(m_i+m_j)) | "as
 | "sequential" (Gauss-Seidel in index order); relaxation omega in (0, 2]; max_rotation: cap
 on one step's angle (rad); skin, max_skin: bounds of the neighbour-list skin as multiples of
 the mean equivalent radius (it widens x1.2 after a list that lasted <= 2 steps and narrows
-after one that lasted >= 4; max_skin = skin fixes it); kernel_tolerance: the relaxation's contact-kernel residual, relative to
-the pair's size (depth error ~ its square; contacts() always uses 1e-8); threads: 0 = OpenMP
-default. Results are bitwise reproducible
-for a seed, independent of the thread count.)doc")
+after one that lasted >= 4; max_skin = skin fixes it); kernel_tolerance: the relaxation's
+contact-kernel residual, relative to the pair's size (depth error ~ its square; contacts()
+always uses 1e-8); threads: 0 = OpenMP default. Results are bitwise reproducible for a seed,
+independent of the thread count.)doc")
       .def(pyb::init([](const pyb::object& semi_axes, std::uint64_t seed, double phi0,
                         const std::string& boundary, const std::string& weight,
                         const std::string& combine, const std::string& update, bool rotation,
