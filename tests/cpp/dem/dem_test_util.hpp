@@ -5,6 +5,7 @@
 #include <random>
 #include <vector>
 
+#include "dem/contact_law.hpp"
 #include "dem/scene.hpp"
 
 namespace polyell::test {
@@ -28,6 +29,17 @@ inline std::vector<PolyEllipsoid> mixed(std::size_t n, unsigned seed) {
     else out.push_back(PolyEllipsoid::sphere(0.8 * r));
   }
   return out;
+}
+
+/// One contact loaded at 1 mm overlap along +z: R* = 0.5 m, m* = 100 kg, no spin.
+inline ContactKinematics loaded_contact() {
+  ContactKinematics k;
+  k.overlap = 1e-3;
+  k.normal = {0, 0, 1};
+  k.effective_radius = 0.5;
+  k.effective_mass = 100.0;
+  k.spin = 0.0;
+  return k;
 }
 
 inline Material material(double restitution = 0.5, double friction = 0.5) {

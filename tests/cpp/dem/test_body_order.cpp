@@ -12,6 +12,7 @@
 #include <random>
 
 #include "dem/scene.hpp"
+#include "common/refusal.hpp"
 #include "dem_test_util.hpp"
 
 namespace polyell {
@@ -144,12 +145,9 @@ TEST(BodyOrder, MessagesNameTheUsersId) {
   b.centroids[61] = b.centroids[2] + Vec3{0.855, 0, 0};
   SceneOptions o = test::no_gravity(1.0);
   o.on_unstable_dt = SceneOptions::UnstableDt::Stop;
-  try {
-    DemScene s(b.shapes, b.centroids, b.orientations, test::material(0.9), Container{}, o);
-    FAIL() << "deep start overlap accepted";
-  } catch (const std::invalid_argument& e) {
-    EXPECT_NE(std::string(e.what()).find("particle 2 and particle 61"), std::string::npos) << e.what();
-  }
+  const std::string deep = test::refusal(
+      [&] { DemScene s(b.shapes, b.centroids, b.orientations, test::material(0.9), Container{}, o); });
+  EXPECT_NE(deep.find("particle 2 and particle 61"), std::string::npos) << deep;
   // Blow-up: user id 33 alone exceeds the runaway speed.
   b.centroids[61] = b.centroids[2] + Vec3{5.0, 5.0, 5.0};
   o.runaway_speed = 50.0;
@@ -162,12 +160,9 @@ TEST(BodyOrder, MessagesNameTheUsersId) {
   EXPECT_EQ(s.stop_message().find("blow_up: particle 33 exceeds"), 0u) << s.stop_message();
   // Validation names the user id.
   b.centroids[45] = {NAN, 0.0, 0.0};
-  try {
-    DemScene bad(b.shapes, b.centroids, b.orientations, test::material(0.9), Container{}, o);
-    FAIL() << "a NaN centroid accepted";
-  } catch (const std::invalid_argument& e) {
-    EXPECT_NE(std::string(e.what()).find("particle 45"), std::string::npos) << e.what();
-  }
+  const std::string nan = test::refusal(
+      [&] { DemScene bad(b.shapes, b.centroids, b.orientations, test::material(0.9), Container{}, o); });
+  EXPECT_NE(nan.find("particle 45"), std::string::npos) << nan;
 }
 
 TEST(BodyOrder, TwoInputOrdersGiveTheSamePhysics) {
@@ -214,12 +209,8 @@ TEST(BodyOrder, TwoInputOrdersGiveTheSamePhysics) {
   EXPECT_EQ(a.save_state(), a3.save_state());
   // Another body order names other bodies with the same ids: refused by their shapes.
   DemScene c2 = make(reorder(base, rev), 1);
-  try {
-    c2.load_state(saved);
-    FAIL() << "a snapshot of other bodies was accepted";
-  } catch (const std::invalid_argument& e) {
-    EXPECT_NE(std::string(e.what()).find("semi-axis"), std::string::npos) << e.what();
-  }
+  const std::string other = test::refusal([&] { c2.load_state(saved); });
+  EXPECT_NE(other.find("semi-axis"), std::string::npos) << other;
 }
 
 }  // namespace

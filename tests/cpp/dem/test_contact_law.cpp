@@ -96,12 +96,7 @@ TEST(ContactLaw, CoulombCapAndSlipDissipation) {
   Material mat = test::material(0.5, 0.3);
   const ContactLaw law(mat);
   ContactHistory h;
-  ContactKinematics k;
-  k.overlap = 1e-3;
-  k.normal = {0, 0, 1};
-  k.effective_radius = 0.5;
-  k.effective_mass = 100.0;
-  k.spin = 0.0;
+  ContactKinematics k = test::loaded_contact();
   ContactForces f;
   law.evaluate(k, 1e-4, h, f);  // loaded, no slip
   EXPECT_FALSE(f.sliding);

@@ -9,6 +9,7 @@
 
 #include "dem/placement.hpp"
 #include "dem/scene.hpp"
+#include "common/refusal.hpp"
 #include "dem_test_util.hpp"
 
 namespace polyell {
@@ -58,12 +59,9 @@ TEST(Placement, ColumnHasNoOverlapAndIsDeterministic) {
 }
 
 TEST(Placement, RejectsParticlesWiderThanTheContainer) {
-  try {
-    place_in_column({PolyEllipsoid::sphere(0.5), PolyEllipsoid::sphere(3.0)}, 0, 0, 4, 4, 1);
-    FAIL() << "accepted";
-  } catch (const std::invalid_argument& e) {
-    EXPECT_NE(std::string(e.what()).find("particle 1"), std::string::npos) << e.what();
-  }
+  const std::string wide = test::refusal(
+      [] { place_in_column({PolyEllipsoid::sphere(0.5), PolyEllipsoid::sphere(3.0)}, 0, 0, 4, 4, 1); });
+  EXPECT_NE(wide.find("particle 1"), std::string::npos) << wide;
 }
 
 TEST(Scene, ResultsDoNotDependOnThreadCount) {

@@ -9,6 +9,7 @@
 
 #include "dem/placement.hpp"
 #include "dem/scene.hpp"
+#include "common/refusal.hpp"
 #include "dem_test_util.hpp"
 
 namespace polyell {
@@ -66,14 +67,7 @@ TEST(Snapshot, DamagedOrForeignSnapshotIsRefusedAndSceneUnchanged) {
   const std::string good = a.save_state();
   DemScene b = deposition_scene(shapes, soft(), 5.0, 2, o);
   const std::string before = b.save_state();
-  auto refusal = [&](const std::string& bytes) {
-    try {
-      b.load_state(bytes);
-    } catch (const std::invalid_argument& e) {
-      return std::string(e.what());
-    }
-    return std::string("(accepted)");
-  };
+  auto refusal = [&](const std::string& bytes) { return test::refusal([&] { b.load_state(bytes); }); };
   EXPECT_NE(refusal(good.substr(0, good.size() / 2)).find("truncated or corrupted"), std::string::npos);
   std::string flipped = good;
   flipped[flipped.size() / 3] ^= 0x10;
@@ -85,12 +79,8 @@ TEST(Snapshot, DamagedOrForeignSnapshotIsRefusedAndSceneUnchanged) {
   Material stiffer = soft();
   stiffer.young = 2e7;
   DemScene c = deposition_scene(shapes, stiffer, 5.0, 2, o);
-  try {
-    c.load_state(good);
-    FAIL() << "a snapshot of another material was accepted";
-  } catch (const std::invalid_argument& e) {
-    EXPECT_NE(std::string(e.what()).find("material young"), std::string::npos) << e.what();
-  }
+  const std::string foreign = test::refusal([&] { c.load_state(good); });
+  EXPECT_NE(foreign.find("material young"), std::string::npos) << foreign;
   auto fewer = shapes;
   fewer.pop_back();
   DemScene d = deposition_scene(fewer, soft(), 5.0, 2, o);

@@ -9,6 +9,7 @@
 
 #include "dem/placement.hpp"
 #include "dem/scene.hpp"
+#include "common/refusal.hpp"
 #include "dem_test_util.hpp"
 
 namespace polyell {
@@ -69,12 +70,7 @@ TEST(RollingResistance, CapAndSpringOfOneContact) {
   Material mat = rolling_material(0.2);
   const ContactLaw law(mat);
   ContactHistory h;
-  ContactKinematics k;
-  k.overlap = 1e-3;
-  k.normal = {0, 0, 1};
-  k.effective_radius = 0.5;
-  k.effective_mass = 100.0;
-  k.spin = 0.0;
+  ContactKinematics k = test::loaded_contact();
   k.rolling_radius = 0.5;
   k.rolling_inertia = 1.4 * 100.0 * 0.25;
   k.angular_velocity = {0, 1e-6, 0};  // B turns slowly about +y relative to A: elastic
@@ -235,12 +231,8 @@ TEST(RollingResistance, SnapshotRoundTripIsBitwise) {
   Material other = m;
   other.rolling_friction = 0.0;
   DemScene c = deposition_scene(shapes, other, 4.0, 9, o1);
-  try {
-    c.load_state(snapshot);
-    FAIL() << "a snapshot of another rolling_friction was accepted";
-  } catch (const std::invalid_argument& e) {
-    EXPECT_NE(std::string(e.what()).find("rolling_friction"), std::string::npos) << e.what();
-  }
+  const std::string refused = test::refusal([&] { c.load_state(snapshot); });
+  EXPECT_NE(refused.find("rolling_friction"), std::string::npos) << refused;
 }
 
 TEST(RollingResistance, StiffRollingSpringSetsTheStabilityLimit) {

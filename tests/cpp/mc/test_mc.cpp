@@ -9,6 +9,7 @@
 #include <stdexcept>
 #include <string>
 
+#include "common/refusal.hpp"
 #include "contact/contact.hpp"
 #include "mc/mc_packing.hpp"
 #include "shape/random.hpp"
@@ -46,44 +47,35 @@ MonteCarloPacking two_bodies(const Axes& a, const Axes& b, const Vec3& ca, const
   return MonteCarloPacking({a, b}, {ca, cb}, {Quat{}, qb}, {0, 0, 0}, {40, 40, 40}, o);
 }
 
-std::string message_of(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const std::invalid_argument& e) {
-    return e.what();
-  }
-  return "";
-}
-
 TEST(McOptions, BadParametersNameTheValue) {
   const std::vector<Axes> one = {sphere_axes(1.0)};
   for (double phi0 : {0.0, 1.0, -0.5, 1.5}) {
     McOptions o;
     o.phi0 = phi0;
-    EXPECT_NE(message_of([&] { MonteCarloPacking(one, 0, o); }).find("phi0"), std::string::npos);
+    EXPECT_NE(test::refusal([&] { MonteCarloPacking(one, 0, o); }).find("phi0"), std::string::npos);
   }
   McOptions o;
   o.tolerance = 0.0;
-  EXPECT_NE(message_of([&] { MonteCarloPacking(one, 0, o); }).find("tolerance"), std::string::npos);
+  EXPECT_NE(test::refusal([&] { MonteCarloPacking(one, 0, o); }).find("tolerance"), std::string::npos);
   for (double t : {0.0, -1e-6, 0.1}) {
     McOptions k;
     k.contact.tolerance = t;
-    EXPECT_NE(message_of([&] { MonteCarloPacking(one, 0, k); }).find("kernel_tolerance"),
+    EXPECT_NE(test::refusal([&] { MonteCarloPacking(one, 0, k); }).find("kernel_tolerance"),
               std::string::npos);
   }
   McOptions narrow;
   narrow.max_skin = 0.5 * narrow.skin;
-  EXPECT_NE(message_of([&] { MonteCarloPacking(one, 0, narrow); }).find("max_skin"),
+  EXPECT_NE(test::refusal([&] { MonteCarloPacking(one, 0, narrow); }).find("max_skin"),
             std::string::npos);
-  EXPECT_NE(message_of([&] { MonteCarloPacking({}, 0, McOptions{}); }).find("empty"),
+  EXPECT_NE(test::refusal([&] { MonteCarloPacking({}, 0, McOptions{}); }).find("empty"),
             std::string::npos);
-  EXPECT_NE(message_of([] { parse_weight("heavy"); }).find("'heavy'"), std::string::npos);
-  EXPECT_NE(message_of([] { parse_boundary("box"); }).find("'box'"), std::string::npos);
-  EXPECT_NE(message_of([] { parse_combine("max"); }).find("'max'"), std::string::npos);
-  EXPECT_NE(message_of([] { parse_update("async"); }).find("'async'"), std::string::npos);
-  EXPECT_NE(message_of([] { parse_growth("exp"); }).find("'exp'"), std::string::npos);
-  EXPECT_NE(message_of([&] { MonteCarloPacking({Axes{1, 1, 1, -1, 1, 1}}, 0, McOptions{}); }),
-            "");
+  EXPECT_NE(test::refusal([] { parse_weight("heavy"); }).find("'heavy'"), std::string::npos);
+  EXPECT_NE(test::refusal([] { parse_boundary("box"); }).find("'box'"), std::string::npos);
+  EXPECT_NE(test::refusal([] { parse_combine("max"); }).find("'max'"), std::string::npos);
+  EXPECT_NE(test::refusal([] { parse_update("async"); }).find("'async'"), std::string::npos);
+  EXPECT_NE(test::refusal([] { parse_growth("exp"); }).find("'exp'"), std::string::npos);
+  EXPECT_NE(test::refusal([&] { MonteCarloPacking({Axes{1, 1, 1, -1, 1, 1}}, 0, McOptions{}); }),
+            "(accepted)");
 }
 
 TEST(McGrowth, SchedulesGiveTheirFactors) {
