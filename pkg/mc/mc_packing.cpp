@@ -59,6 +59,7 @@ void MonteCarloPacking::init(const std::vector<std::array<double, 6>>& semi_axes
   skin_max_ = std::max(opt_.max_skin, opt_.skin) * mean_radius;
   growth_ = GrowthController(opt_.growth);
   origin_.resize(n);
+  ball_.resize(n);
   rot_.resize(n);
   mobility_.resize(n);
   ref_centroid_.resize(n);
@@ -72,6 +73,9 @@ void MonteCarloPacking::init(const std::vector<std::array<double, 6>>& semi_axes
   pairs_.reserve(pairs);
   next_pairs_.reserve(pairs);
   candidates_.reserve(pairs);
+  keys_.reserve(pairs);
+  images_.reserve(pairs);
+  near_.reserve(pairs);
   slots_.reserve(pairs);
   moves_.reserve(pairs);
   hits_.reserve(pairs);
@@ -177,6 +181,7 @@ void MonteCarloPacking::set_order(const std::vector<std::uint32_t>& user_of) {
   internal_of_.assign(n, 0);
   for (std::size_t k = 0; k < n; ++k) internal_of_[user_of_[k]] = std::uint32_t(k);
   pairs_.clear();  // stored by storage index
+  index_pairs();
   rebuild_ = true;
 }
 

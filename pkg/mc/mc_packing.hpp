@@ -123,7 +123,13 @@ class MonteCarloPacking {
     std::int8_t shift[3];
     ContactCache cache;
   };
-  struct PairSlot {  // result of one pair evaluation; its move is in moves_ when overlapping
+  struct PairKey {  // the pair loop's copy of a Pair's bodies, and its image as a code
+    std::uint32_t i, j;
+  };
+  struct Ball {  // bounding sphere about the shape-frame origin, world
+    double x, y, z, r;
+  };
+  struct PairSlot {  // result of one near pair's evaluation; its move is in moves_ when overlapping
     double relative;  // depth / (R_i + R_j), 0 if not overlapping
     bool overlapping;
   };
@@ -146,8 +152,10 @@ class MonteCarloPacking {
   void adapt_skin();
   bool needs_rebuild() const;
   void set_reference_poses();
+  void index_pairs();
   double support(std::size_t i, const Vec3& n) const;
   bool separated(const Pair& p, const Vec3& offset) const;
+  void find_near_pairs();
   void evaluate_pairs();
   void evaluate_walls();
   double reduce_overlap();
@@ -193,9 +201,19 @@ class MonteCarloPacking {
   std::vector<Aabb> aabb_;
   std::vector<CandidatePair> candidates_;
   std::vector<Pair> pairs_, next_pairs_;
-  std::vector<PairSlot> slots_;
-  std::vector<std::uint32_t> hits_;  // overlapping pairs of the last evaluation, in pair order
-  std::vector<McPairMove> moves_;  // per pair, valid where its slot is overlapping
+  // pairs_ as the bounding-sphere pass reads them (index_pairs() after every change of
+  // pairs_): bodies, and the image shift as code 9 (sx + 1) + 3 (sy + 1) + (sz + 1).
+  std::vector<PairKey> keys_;
+  std::vector<std::uint8_t> images_;
+  std::vector<Ball> ball_;
+  Vec3 image_table_[27];  // image_offset() by code, for the current box
+  // The near pairs (bounding spheres overlap), in pair order: near_[0, near_count_).
+  std::vector<std::uint32_t> near_;
+  std::size_t near_count_ = 0;
+  std::vector<std::size_t> near_chunk_;  // per thread: count found in its chunk
+  std::vector<PairSlot> slots_;      // per near pair
+  std::vector<std::uint32_t> hits_;  // overlapping near pairs (positions in near_), in pair order
+  std::vector<McPairMove> moves_;    // per near pair, valid where its slot is overlapping
   std::vector<WallSlot> walls_;
   std::vector<std::uint32_t> adj_start_, adj_, cursor_;  // CSR: per particle, (pair << 1) | side
   BroadPhase broad_phase_;

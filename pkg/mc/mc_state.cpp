@@ -158,7 +158,8 @@ void MonteCarloPacking::load_state(const std::string& snapshot) {
              ") is not a pair of " + std::to_string(n) + " particles");
     for (int k = 0; k < 3; ++k) {
       const int s = r.get_int();
-      if (s < -127 || s > 127) r.fail("periodic image shift " + std::to_string(s));
+      // A pair meets in one of the 27 nearest images (the pair loop's table).
+      if (s < -1 || s > 1) r.fail("periodic image shift " + std::to_string(s) + " outside [-1, 1]");
       p.shift[k] = static_cast<std::int8_t>(s);
     }
     p.cache.normal = r.get_vec3();
@@ -188,6 +189,7 @@ void MonteCarloPacking::load_state(const std::string& snapshot) {
   skin_ = skin;
   last_rebuild_ = last_rebuild;
   pairs_.swap(pairs);
+  index_pairs();
   growth_.restore(ref_step, ref_eps);
   eps_history_.swap(eps);
   phi_history_.swap(phi);

@@ -4,9 +4,15 @@
 // mean relative overlap, the Jacobi or sequential moves, growth and periodic wrapping.
 #include <algorithm>
 #include <array>
+#include <cassert>
 #include <cmath>
+#include <cstdlib>
 
 #include "mc/mc_packing.hpp"
+
+#ifdef _OPENMP
+#include <omp.h>
+#endif
 
 namespace polyell {
 
@@ -86,10 +92,12 @@ void MonteCarloPacking::update_poses() {
         box.hi[k] = o[k] + bound_[i];
         box.lo[k] = o[k] - bound_[i];
       }
+      ball_[i] = {o.x, o.y, o.z, bound_[i]};
       continue;
     }
     const Vec3 o = centroid_[i] - r * shapes_[i].centroid();
     origin_[i] = o;
+    ball_[i] = {o.x, o.y, o.z, bound_[i]};
     if (rotation) mobility_[i] = r * inv_inertia_local_[i] * r.transposed();
     // PolyEllipsoid::aabb inlined: world axis e_k in the shape frame is row k of R.
     const std::array<double, 6>& a = shapes_[i].semi_axes();
@@ -217,6 +225,7 @@ void MonteCarloPacking::merge_pairs(double margin) {
     p.cache = kept ? pairs_[o].cache : ContactCache{};
   }
   pairs_.swap(next_pairs_);
+  index_pairs();
 }
 
 double MonteCarloPacking::support(std::size_t i, const Vec3& n) const {
@@ -224,50 +233,115 @@ double MonteCarloPacking::support(std::size_t i, const Vec3& n) const {
 }
 
 bool MonteCarloPacking::separated(const Pair& p, const Vec3& offset) const {
-  // Boxes apart, bounding spheres apart, or a separating plane: h_i(n) + h_j(-n) < 0 is an
-  // exact certificate of no overlap, so the kernel is not needed for pairs that stay apart.
+  // For a near pair (bounding spheres overlap): boxes apart, or a separating plane:
+  // h_i(n) + h_j(-n) < 0 is an exact certificate of no overlap, so the kernel is not needed
+  // for pairs that stay apart.
   if (!boxes_overlap(aabb_[p.i], aabb_[p.j], offset, 0.0)) return true;
-  const Vec3 d = origin_[p.j] + offset - origin_[p.i];
-  const double reach = bound_[p.i] + bound_[p.j];
-  const double d2 = norm2(d);
-  if (d2 > reach * reach) return true;
   // The cached normal (the last query's), else the line between the origins: the kernel's
   // cache is left as it is, so a first query still takes the kernel's global search.
   Vec3 n;
   if (p.cache.valid) {
     n = p.cache.normal;
   } else {
+    const Vec3 d = origin_[p.j] + offset - origin_[p.i];
+    const double d2 = norm2(d);
     if (!(d2 > 0.0)) return false;
     n = d / std::sqrt(d2);
   }
   return support(p.i, n) + (support(p.j, -n) - dot(n, offset)) < 0.0;
 }
 
+void MonteCarloPacking::index_pairs() {
+  keys_.resize(pairs_.size());
+  images_.resize(pairs_.size());
+  for (std::size_t k = 0; k < pairs_.size(); ++k) {
+    const Pair& p = pairs_[k];
+    assert(std::abs(p.shift[0]) <= 1 && std::abs(p.shift[1]) <= 1 && std::abs(p.shift[2]) <= 1);
+    keys_[k] = {p.i, p.j};
+    images_[k] = static_cast<std::uint8_t>(9 * (p.shift[0] + 1) + 3 * (p.shift[1] + 1) +
+                                           (p.shift[2] + 1));
+  }
+}
+
+void MonteCarloPacking::find_near_pairs() {
+  // Bounding spheres about the origins (the pair loop's one test per candidate): most
+  // candidates are apart, so this pass over packed keys and balls leaves the rest of the
+  // evaluation to the few near ones. Each thread scans a contiguous chunk into its own part
+  // of near_, then the parts are closed up: pair order whatever the thread count.
+  for (int code = 0; code < 27; ++code) {
+    const std::int8_t shift[3] = {static_cast<std::int8_t>(code / 9 - 1),
+                                  static_cast<std::int8_t>(code / 3 % 3 - 1),
+                                  static_cast<std::int8_t>(code % 3 - 1)};
+    image_table_[code] = image_offset(shift);
+  }
+  image_table_[13] = Vec3{};  // inside the box: no offset
+  const std::size_t m = keys_.size();
+  if (near_.size() < m) near_.resize(m);
+  const int threads = parallel(static_cast<long>(m)) ? thread_count() : 1;
+  if (near_chunk_.size() < static_cast<std::size_t>(threads)) near_chunk_.resize(threads);
+  const PairKey* key = keys_.data();
+  const std::uint8_t* image = images_.data();
+  const Ball* ball = ball_.data();
+  const Vec3* table = image_table_;
+  std::uint32_t* out = near_.data();
+  std::size_t* found = near_chunk_.data();
+#pragma omp parallel num_threads(threads) if (threads > 1)
+  {
+#ifdef _OPENMP
+    const int t = omp_get_thread_num(), nt = omp_get_num_threads();
+#else
+    const int t = 0, nt = 1;
+#endif
+    const std::size_t lo = m * t / nt, hi = m * (t + 1) / nt;
+    std::size_t c = lo;
+    for (std::size_t k = lo; k < hi; ++k) {
+      const Ball& bi = ball[key[k].i];
+      const Ball& bj = ball[key[k].j];
+      const Vec3& off = table[image[k]];
+      const double dx = (bj.x + off.x) - bi.x, dy = (bj.y + off.y) - bi.y,
+                   dz = (bj.z + off.z) - bi.z;
+      const double reach = bi.r + bj.r;
+      out[c] = static_cast<std::uint32_t>(k);
+      c += dx * dx + dy * dy + dz * dz <= reach * reach ? 1 : 0;
+    }
+    found[t] = c - lo;
+    if (nt < threads) {  // fewer threads than asked: the chunks nobody took are empty
+#pragma omp single
+      for (int u = nt; u < threads; ++u) found[u] = 0;
+    }
+  }
+  std::size_t count = found[0];
+  for (int t = 1; t < threads; ++t) {
+    const std::size_t lo = m * t / threads;
+    std::copy(out + lo, out + lo + found[t], out + count);
+    count += found[t];
+  }
+  near_count_ = count;
+}
+
 void MonteCarloPacking::evaluate_pairs() {
-  slots_.resize(pairs_.size());
-  moves_.resize(pairs_.size());
-  const long m = static_cast<long>(pairs_.size());
+  find_near_pairs();
+  slots_.resize(near_count_);
+  moves_.resize(near_count_);
+  const long m = static_cast<long>(near_count_);
 #pragma omp parallel for schedule(dynamic, 64) num_threads(thread_count()) if (parallel(m))
-  for (long k = 0; k < m; ++k) {
+  for (long q = 0; q < m; ++q) {
+    const std::uint32_t k = near_[q];
     Pair& p = pairs_[k];
-    PairSlot& slot = slots_[k];
+    PairSlot& slot = slots_[q];
     slot.overlapping = false;
     slot.relative = 0.0;
-    // Most pairs are inside the box: no image offset to form.
-    const Vec3 off = (p.shift[0] | p.shift[1] | p.shift[2]) ? image_offset(p.shift) : Vec3{};
+    const Vec3& off = image_table_[images_[k]];
     if (sphere_[p.i] & sphere_[p.j]) {
-      // Two spheres: the centre distance decides, contact()'s own analytic path gives the
-      // depth, and the move has no rotation (the normal passes through both centres).
-      const Vec3 d = origin_[p.j] + off - origin_[p.i];
-      const double reach = bound_[p.i] + bound_[p.j];
-      if (norm2(d) > reach * reach) continue;
+      // Two spheres (their balls overlap): contact()'s own analytic path gives the depth, and
+      // the move has no rotation (the normal passes through both centres).
       const ContactResult r = sphere_sphere_contact(bound_[p.i], origin_[p.i], bound_[p.j],
                                                     origin_[p.j] + off, &p.cache);
       if (!(std::isfinite(r.depth) && r.depth > 0.0 && is_finite(r.normal))) continue;
       double wi, wj;
       weights(p.i, p.j, wi, wj);
       const Vec3 delta = r.normal * (-r.depth);
-      McPairMove& mv = moves_[k];
+      McPairMove& mv = moves_[q];
       mv.ti = delta * wi;
       mv.tj = delta * (-wj);
       mv.ri = Vec3{};
@@ -285,7 +359,7 @@ void MonteCarloPacking::evaluate_pairs() {
       continue;
     double wi, wj;
     weights(p.i, p.j, wi, wj);
-    moves_[k] = pair_move(body(p.i, {}), body(p.j, off), r.point_a, r.point_b, r.normal, r.depth,
+    moves_[q] = pair_move(body(p.i, {}), body(p.j, off), r.point_a, r.point_b, r.normal, r.depth,
                           wi, wj, opt_.rotation);
     slot.relative = r.depth / (radius_[p.i] + radius_[p.j]);
     slot.overlapping = true;
@@ -322,15 +396,15 @@ void MonteCarloPacking::evaluate_walls() {
 }
 
 double MonteCarloPacking::reduce_overlap() {
-  // Also lists the overlapping pairs, in pair order, for the moves.
+  // Also lists the overlapping near pairs, in pair order, for the moves.
   double sum = 0.0;
   std::size_t count = 0;
   hits_.clear();
-  for (std::size_t k = 0; k < slots_.size(); ++k) {
-    if (!slots_[k].overlapping) continue;
-    sum += slots_[k].relative;
+  for (std::size_t q = 0; q < near_count_; ++q) {
+    if (!slots_[q].overlapping) continue;
+    sum += slots_[q].relative;
     ++count;
-    hits_.push_back(static_cast<std::uint32_t>(k));
+    hits_.push_back(static_cast<std::uint32_t>(q));
   }
   if (opt_.boundary == McBoundary::Walls) {
     for (const WallSlot& w : walls_) {
@@ -360,19 +434,22 @@ void MonteCarloPacking::apply_move(std::size_t i, Vec3 t, Vec3 r, int count) {
 }
 
 void MonteCarloPacking::move_jacobi() {
-  // CSR of the overlapping pairs per particle, in pair order (deterministic sums).
+  // CSR of the overlapping pairs per particle, in pair order (deterministic sums); entries
+  // are (near position << 1) | side.
   const std::size_t n = size();
   std::fill(adj_start_.begin(), adj_start_.end(), 0u);
-  for (const std::uint32_t k : hits_) {
-    ++adj_start_[pairs_[k].i + 1];
-    ++adj_start_[pairs_[k].j + 1];
+  for (const std::uint32_t q : hits_) {
+    const PairKey& key = keys_[near_[q]];
+    ++adj_start_[key.i + 1];
+    ++adj_start_[key.j + 1];
   }
   for (std::size_t i = 0; i < n; ++i) adj_start_[i + 1] += adj_start_[i];
   adj_.resize(2 * hits_.size());
   std::copy(adj_start_.begin(), adj_start_.end() - 1, cursor_.begin());
-  for (const std::uint32_t k : hits_) {
-    adj_[cursor_[pairs_[k].i]++] = k << 1;
-    adj_[cursor_[pairs_[k].j]++] = (k << 1) | 1u;
+  for (const std::uint32_t q : hits_) {
+    const PairKey& key = keys_[near_[q]];
+    adj_[cursor_[key.i]++] = q << 1;
+    adj_[cursor_[key.j]++] = (q << 1) | 1u;
   }
   const bool walls = opt_.boundary == McBoundary::Walls;
   const long nl = static_cast<long>(n);
