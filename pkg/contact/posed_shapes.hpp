@@ -58,7 +58,9 @@ struct PosedOctantShape {
 
   Vec3 squares_for(const Vec3& nl) const {
     if (Symmetric) return {a2[0], a2[2], a2[4]};
-    return {nl.x >= 0.0 ? a2[0] : a2[1], nl.y >= 0.0 ? a2[2] : a2[3], nl.z >= 0.0 ? a2[4] : a2[5]};
+    // The octant by index arithmetic, not a branch: the signs vary from pair to pair, so a
+    // branch here is mispredicted about half the time.
+    return {a2[0 + !(nl.x >= 0.0)], a2[2 + !(nl.y >= 0.0)], a2[4 + !(nl.z >= 0.0)]};
   }
   double value(const Vec3& n) const {
     const Vec3 nl = rot.transpose_times(n);

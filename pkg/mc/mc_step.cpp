@@ -40,8 +40,7 @@ inline bool parallel(long items) { return items >= 2048; }
 // h(d) = sqrt(sum_k a_k(sign d_k)^2 d_k^2) for unit d in the shape frame, written as
 // PolyEllipsoid::support_value is, so the boxes below are bitwise those of PolyEllipsoid::aabb.
 inline double support_local(const std::array<double, 6>& a, const Vec3& d) {
-  const double ax = d.x >= 0.0 ? a[0] : a[1], ay = d.y >= 0.0 ? a[2] : a[3],
-               az = d.z >= 0.0 ? a[4] : a[5];
+  const double ax = a[0 + !(d.x >= 0.0)], ay = a[2 + !(d.y >= 0.0)], az = a[4 + !(d.z >= 0.0)];
   return std::sqrt(ax * ax * d.x * d.x + ay * ay * d.y * d.y + az * az * d.z * d.z);
 }
 

@@ -12,9 +12,10 @@ namespace {
 constexpr double kPi = 3.14159265358979323846;
 const char* kAxisNames[6] = {"x+", "x-", "y+", "y-", "z+", "z-"};
 
-// Semi-axis of the octant on the side of sign(v) along `axis`.
+// Semi-axis of the octant on the side of sign(v) along `axis` (by index, not a branch: the
+// sign is unpredictable from call to call).
 inline double side(const std::array<double, 6>& a, int axis, double v) {
-  return v >= 0.0 ? a[2 * axis] : a[2 * axis + 1];
+  return a[2 * axis + !(v >= 0.0)];
 }
 
 }  // namespace
