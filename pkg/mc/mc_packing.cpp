@@ -47,6 +47,7 @@ void MonteCarloPacking::init(const std::vector<std::array<double, 6>>& semi_axes
     reach_[i] = s.bounding_radius() + norm(s.centroid());
     bound_[i] = s.bounding_radius();
     sphere_[i] = s.kind() == ShapeKind::Sphere ? 1 : 0;
+    all_spheres_ = (i == 0 || all_spheres_) && sphere_[i];
     max_reach_ = std::max(max_reach_, reach_[i]);
     mean_radius += radius_[i] / static_cast<double>(n);
     // m I^-1 = P diag(m / lambda) P^T from the principal decomposition.

@@ -178,6 +178,7 @@ class MonteCarloPacking {
   std::vector<double> mass_, radius_;
   std::vector<double> bound_;          // bounding radius, by particle (the pair loop's copy)
   std::vector<std::uint8_t> sphere_;   // 1 for a sphere
+  bool all_spheres_ = false;
   std::vector<Mat3> inv_inertia_local_;  // (m I_shape)^-1 * m = (I/m)^-1, shape frame
   std::vector<Vec3> centroid_;
   std::vector<Quat> quat_;

@@ -227,15 +227,14 @@ void MonteCarloPacking::merge_pairs(double margin) {
   index_pairs();
 }
 
-double MonteCarloPacking::support(std::size_t i, const Vec3& n) const {
+inline double MonteCarloPacking::support(std::size_t i, const Vec3& n) const {
   return dot(n, origin_[i]) + support_local(shapes_[i].semi_axes(), rot_[i].transpose_times(n));
 }
 
 bool MonteCarloPacking::separated(const Pair& p, const Vec3& offset) const {
-  // For a near pair (bounding spheres overlap): boxes apart, or a separating plane:
-  // h_i(n) + h_j(-n) < 0 is an exact certificate of no overlap, so the kernel is not needed
+  // For a near pair (bounding spheres and boxes overlap): a separating plane,
+  // h_i(n) + h_j(-n) < 0, is an exact certificate of no overlap, so the kernel is not needed
   // for pairs that stay apart.
-  if (!boxes_overlap(aabb_[p.i], aabb_[p.j], offset, 0.0)) return true;
   // The cached normal (the last query's), else the line between the origins: the kernel's
   // cache is left as it is, so a first query still takes the kernel's global search.
   Vec3 n;
@@ -247,7 +246,9 @@ bool MonteCarloPacking::separated(const Pair& p, const Vec3& offset) const {
     if (!(d2 > 0.0)) return false;
     n = d / std::sqrt(d2);
   }
-  return support(p.i, n) + (support(p.j, -n) - dot(n, offset)) < 0.0;
+  // Both supports inline: their square roots overlap instead of waiting one for the other.
+  const double hi = support(p.i, n), hj = support(p.j, -n);
+  return hi + (hj - dot(n, offset)) < 0.0;
 }
 
 void MonteCarloPacking::index_pairs() {
@@ -263,9 +264,9 @@ void MonteCarloPacking::index_pairs() {
 }
 
 void MonteCarloPacking::find_near_pairs() {
-  // Bounding spheres about the origins (the pair loop's one test per candidate): most
-  // candidates are apart, so this pass over packed keys and balls leaves the rest of the
-  // evaluation to the few near ones. Each thread scans a contiguous chunk into its own part
+  // Bounding spheres about the origins and the boxes (the pair loop's tests per candidate):
+  // most candidates are apart, so this pass over packed keys, balls and boxes leaves the rest
+  // of the evaluation to the few near ones. Each thread scans a contiguous chunk into its own part
   // of near_, then the parts are closed up: pair order whatever the thread count.
   for (int code = 0; code < 27; ++code) {
     const std::int8_t shift[3] = {static_cast<std::int8_t>(code / 9 - 1),
@@ -284,6 +285,9 @@ void MonteCarloPacking::find_near_pairs() {
   const Vec3* table = image_table_;
   std::uint32_t* out = near_.data();
   std::size_t* found = near_chunk_.data();
+  // Spheres only: the balls are the bodies. Otherwise the boxes too, which are much tighter
+  // than the balls for elongated or flat particles.
+  const Aabb* box = all_spheres_ ? nullptr : aabb_.data();
 #pragma omp parallel num_threads(threads) if (threads > 1)
   {
 #ifdef _OPENMP
@@ -294,14 +298,23 @@ void MonteCarloPacking::find_near_pairs() {
     const std::size_t lo = m * t / nt, hi = m * (t + 1) / nt;
     std::size_t c = lo;
     for (std::size_t k = lo; k < hi; ++k) {
-      const Ball& bi = ball[key[k].i];
-      const Ball& bj = ball[key[k].j];
+      const std::uint32_t i = key[k].i, j = key[k].j;
+      const Ball& bi = ball[i];
+      const Ball& bj = ball[j];
       const Vec3& off = table[image[k]];
       const double dx = (bj.x + off.x) - bi.x, dy = (bj.y + off.y) - bi.y,
                    dz = (bj.z + off.z) - bi.z;
       const double reach = bi.r + bj.r;
+      bool near = dx * dx + dy * dy + dz * dz <= reach * reach;
+      if (box) {  // boxes_overlap(box[i], box[j], off, 0), without branches
+        const Aabb& a = box[i];
+        const Aabb& b = box[j];
+        near = near & !(a.hi.x < b.lo.x + off.x) & !(b.hi.x + off.x < a.lo.x) &
+               !(a.hi.y < b.lo.y + off.y) & !(b.hi.y + off.y < a.lo.y) &
+               !(a.hi.z < b.lo.z + off.z) & !(b.hi.z + off.z < a.lo.z);
+      }
       out[c] = static_cast<std::uint32_t>(k);
-      c += dx * dx + dy * dy + dz * dz <= reach * reach ? 1 : 0;
+      c += near ? 1 : 0;
     }
     found[t] = c - lo;
     if (nt < threads) {  // fewer threads than asked: the chunks nobody took are empty
