@@ -72,8 +72,14 @@ ContactResult to_result(const GapSolution& s, bool curvature) {
 
 struct Seed {
   double gap;
+  int order;  // position in the seed list: ties in gap are taken in this order
   Vec3 n;
 };
+
+// Min-heap order on (gap, order): seeds are popped best first, only as many as the runs need.
+inline bool worse_seed(const Seed& x, const Seed& y) {
+  return x.gap > y.gap || (x.gap == y.gap && x.order > y.order);
+}
 
 // Global minimum of h_A(n) + h_B(-n): rank seeds by gap, run Newton from the best distinct
 // ones. A separated pair has a single minimum among negative gaps (the sublevel cones
@@ -91,7 +97,8 @@ GapSolution global_gap(const SA& sa, const SB& sb, double length, const ContactO
     const double l = norm(v);
     if (!(l > 1e-9)) return;
     const Vec3 n = v / l;
-    seeds[k++] = {sa.value(n) + sb.value(-n), n};
+    seeds[k] = {sa.value(n) + sb.value(-n), k, n};
+    ++k;
   };
   add(centre_line);
   add(-centre_line);
@@ -114,7 +121,9 @@ GapSolution global_gap(const SA& sa, const SB& sb, double length, const ContactO
       }
   }
   for (const Vec3& d : spherical_design()) add(d);
-  std::sort(seeds, seeds + k, [](const Seed& x, const Seed& y) { return x.gap < y.gap; });
+  // Best first, lazily: a heap (O(k)), popped per run, instead of sorting all 64 seeds when a
+  // separated pair needs one run and an overlapping one at most cold_starts.
+  std::make_heap(seeds, seeds + k, worse_seed);
 
   const GapSolverOptions gopt{opt.tolerance, opt.max_iterations};
   GapSolution best;
@@ -123,18 +132,20 @@ GapSolution global_gap(const SA& sa, const SB& sb, double length, const ContactO
   Vec3 found[kMaxRuns], started[kMaxRuns];
   int nfound = 0, runs = 0, total_iterations = 0;
   const int max_runs = std::clamp(opt.cold_starts, 1, kMaxRuns);
-  for (int i = 0; i < k && runs < max_runs; ++i) {
+  for (int left = k; left > 0 && runs < max_runs; --left) {
+    std::pop_heap(seeds, seeds + left, worse_seed);
+    const Seed& seed = seeds[left - 1];  // the best seed not yet considered
     // Skip seeds next to a minimum already found (within ~3.6 degrees) or to a seed already
     // run (~11 degrees): distinct minima can lie close together, so the exclusion is tight.
     bool near = false;
     for (int f = 0; f < nfound; ++f)
-      near = near || dot(found[f], seeds[i].n) > 0.998 || dot(started[f], seeds[i].n) > 0.98;
+      near = near || dot(found[f], seed.n) > 0.998 || dot(started[f], seed.n) > 0.98;
     if (near) continue;
-    GapSolution s = solve_gap(sa, sb, seeds[i].n, length, gopt);
+    GapSolution s = solve_gap(sa, sb, seed.n, length, gopt);
     ++runs;
     total_iterations += s.iterations;
     if (nfound < kMaxRuns) {
-      started[nfound] = seeds[i].n;
+      started[nfound] = seed.n;
       found[nfound++] = s.normal;
     }
     const bool better = (s.converged && !best.converged) ||
