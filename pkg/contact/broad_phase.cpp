@@ -223,29 +223,26 @@ void BroadPhase::find_pairs(const Aabb* boxes, std::size_t n, double margin,
     for (int k = 0; k < 3; ++k) pair.shift[k] = static_cast<std::int8_t>(ei.image[k] - ej.image[k]);
     return pair;
   };
-  // Order by (i, j) in O(pairs): bucket by i (counting sort), then each short bucket by j.
+  // Order by (i, j) in O(pairs + n): two stable counting sorts, by j, then by i (ties, the
+  // images of one pair, stay in the order they were found).
   count_.assign(n + 1, 0);
   for (std::size_t p = 0; p < found; ++p) {
     const Tested& t = scratch_[p];
-    ++count_[std::min(cell[t.p].body, cell[t.q].body) + 1];
+    ++count_[std::max(cell[t.p].body, cell[t.q].body) + 1];
   }
   for (std::size_t b = 0; b < n; ++b) count_[b + 1] += count_[b];
-  out.resize(found);
+  by_j_.resize(found);
   cursor_.assign(count_.begin(), count_.end() - 1);
   for (std::size_t p = 0; p < found; ++p) {
     const CandidatePair c = candidate(scratch_[p]);
-    out[cursor_[c.i]++] = c;
+    by_j_[cursor_[c.j]++] = c;
   }
-  for (std::size_t b = 0; b < n; ++b) {
-    CandidatePair* first = out.data() + count_[b];
-    CandidatePair* last = out.data() + count_[b + 1];
-    for (CandidatePair* x = first + 1; x < last; ++x) {  // insertion sort: buckets are short
-      const CandidatePair v = *x;
-      CandidatePair* y = x;
-      for (; y > first && (y - 1)->j > v.j; --y) *y = *(y - 1);
-      *y = v;
-    }
-  }
+  count_.assign(n + 1, 0);
+  for (const CandidatePair& c : by_j_) ++count_[c.i + 1];
+  for (std::size_t b = 0; b < n; ++b) count_[b + 1] += count_[b];
+  out.resize(found);
+  cursor_.assign(count_.begin(), count_.end() - 1);
+  for (const CandidatePair& c : by_j_) out[cursor_[c.i]++] = c;
 }
 
 }  // namespace polyell

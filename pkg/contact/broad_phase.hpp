@@ -71,6 +71,7 @@ class BroadPhase {
   // Reused buffers.
   std::vector<std::uint32_t> cell_start_, cursor_, count_;  // cell_start_: per (cell, first)
   std::vector<Tested> scratch_;
+  std::vector<CandidatePair> by_j_;  // the found pairs ordered by j (first of the two sorts)
   std::vector<Span> spans_;
   std::vector<Entry> entries_;
   std::vector<double> extents_;
