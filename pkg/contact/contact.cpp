@@ -125,7 +125,7 @@ GapSolution global_gap(const SA& sa, const SB& sb, double length, const ContactO
   // separated pair needs one run and an overlapping one at most cold_starts.
   std::make_heap(seeds, seeds + k, worse_seed);
 
-  const GapSolverOptions gopt{opt.tolerance, opt.max_iterations};
+  const GapSolverOptions gopt{opt.tolerance, opt.max_iterations, opt.curvature};
   GapSolution best;
   best.gap = std::numeric_limits<double>::infinity();
   constexpr int kMaxRuns = 32;
@@ -162,7 +162,8 @@ ContactResult solve_pair(const SA& sa, const SB& sb, double length, ContactCache
                          const ContactOptions& opt) {
   GapSolution sol;
   if (cache && cache->valid) {
-    sol = solve_gap(sa, sb, cache->normal, length, {opt.tolerance, opt.max_iterations});
+    sol = solve_gap(sa, sb, cache->normal, length,
+                    {opt.tolerance, opt.max_iterations, opt.curvature});
     if (!sol.converged || opt.verify_warm) {
       const int warm_iterations = sol.iterations;
       GapSolution g = global_gap(sa, sb, length, opt);

@@ -26,24 +26,36 @@ namespace polyell {
 struct GapSolverOptions {
   double tolerance = 1e-11;  // |gradient| <= tolerance * length scale
   int max_iterations = 40;
+  bool hessian = true;  // the tangent Hessian blocks at the solution (curvature radii)
 };
 
 struct GapSolution {
   Vec3 normal;  // unit, A -> B
   double gap = 0.0;
-  SupportEval a, b;  // at the solution (b evaluated at -normal)
+  SupportEval a, b;  // at the solution (b evaluated at -normal); h11, h12, h22 only when
+                     // the options asked for the Hessian
   int iterations = 0;
   bool converged = false;
 };
 
 namespace detail {
 
+// Values and support points at n, and the tangent basis there.
 template <class SA, class SB>
 inline void eval_pair(const SA& sa, const SB& sb, const Vec3& n, Vec3& t1, Vec3& t2,
                       SupportEval& ea, SupportEval& eb) {
   orthonormal_basis(n, t1, t2);
-  sa.eval(n, t1, t2, ea);
-  sb.eval(-n, t1, t2, eb);
+  sa.point(n, ea);
+  sb.point(-n, eb);
+}
+
+// The Hessian blocks at the n of the last eval_pair: only where a Newton step is taken (most
+// warm queries end at the evaluation after one step, which needs none) or curvature is asked.
+template <class SA, class SB>
+inline void hessian_pair(const SA& sa, const SB& sb, const Vec3& t1, const Vec3& t2,
+                         SupportEval& ea, SupportEval& eb) {
+  sa.hessian(t1, t2, ea);
+  sb.hessian(t1, t2, eb);
 }
 
 }  // namespace detail
@@ -57,6 +69,7 @@ GapSolution solve_gap(const SA& sa, const SB& sb, Vec3 n, double length,
   Vec3 t1, t2;
   SupportEval ea, eb;
   detail::eval_pair(sa, sb, n, t1, t2, ea, eb);
+  bool hessian = false;  // whether ea, eb hold the Hessian blocks at n
   double g = ea.value + eb.value;
   const double grad_tol = opt.tolerance * length;
   constexpr double kMaxStep = 0.6;         // trust radius, tangent length (~ 31 degrees)
@@ -74,6 +87,8 @@ GapSolution solve_gap(const SA& sa, const SB& sb, Vec3 n, double length,
       break;
     }
     // K = H_A + H_B - g I, made positive definite.
+    detail::hessian_pair(sa, sb, t1, t2, ea, eb);
+    hessian = true;
     double k11 = ea.h11 + eb.h11 - g, k12 = ea.h12 + eb.h12, k22 = ea.h22 + eb.h22 - g;
     const double mean = 0.5 * (k11 + k22);
     const double dev = std::sqrt(0.25 * (k11 - k22) * (k11 - k22) + k12 * k12);
@@ -119,8 +134,7 @@ GapSolution solve_gap(const SA& sa, const SB& sb, Vec3 n, double length,
     // Back-tracking line search on g (Armijo with slope G . u < 0).
     const double slope = g1 * u1 + g2 * u2;
     bool accepted = false;
-    Vec3 nt, t1n, t2n;
-    SupportEval ean, ebn;
+    Vec3 nt;
     // When the predicted decrease is below the resolution of g, values cannot rank the
     // trial points: take the Newton step as it is (the model is exact to rounding there).
     // Likewise a small step on a positive-definite model (the warm-started regime) is
@@ -147,11 +161,8 @@ GapSolution solve_gap(const SA& sa, const SB& sb, Vec3 n, double length,
       break;
     }
     n = nt;
-    detail::eval_pair(sa, sb, n, t1n, t2n, ean, ebn);
-    t1 = t1n;
-    t2 = t2n;
-    ea = ean;
-    eb = ebn;
+    detail::eval_pair(sa, sb, n, t1, t2, ea, eb);
+    hessian = false;
     g = ea.value + eb.value;
     // A full Newton step this small leaves an error ~ step^2: the normal is exact to rounding.
     // (Near the minimum g changes by ~ |G|^2/K, below double resolution, so the line search
@@ -163,6 +174,7 @@ GapSolution solve_gap(const SA& sa, const SB& sb, Vec3 n, double length,
       break;
     }
   }
+  if (opt.hessian && !hessian) detail::hessian_pair(sa, sb, t1, t2, ea, eb);
   sol.normal = n;
   sol.gap = g;
   sol.a = ea;

@@ -2,8 +2,11 @@
 // Support-function adaptors: a shape placed in the world (origin o, rotation R shape -> world).
 // The contact kernel is written against this concept only:
 //   double value(n)                         h(n) = max_{x in body} n . x, unit world n
-//   void   eval(n, t1, t2, SupportEval&)    h, support point s(n) (world) and the tangent block
-//                                           of the support Hessian in the basis (t1, t2)
+//   void   point(n, SupportEval&)           h and the support point s(n) (world)
+//   void   hessian(t1, t2, SupportEval&)    the tangent block of the support Hessian at the n of
+//                                           the last point() into the same SupportEval, in the
+//                                           basis (t1, t2) of that n (the solver asks for it only
+//                                           when it takes a Newton step or reports curvature)
 //   Vec3   centroid()                       world centroid (cold-start seed: the centre line)
 //   bool   axes(Vec3* out)                  world shape axes (cold-start seeds), if any
 // For a posed body h(n) = n . o + h_local(R^T n), s(n) = o + R s_local(R^T n), and the
@@ -21,7 +24,11 @@ namespace polyell {
 struct SupportEval {
   double value = 0.0;  // h(n), m
   Vec3 point;          // s(n), world, m
-  double h11 = 0.0, h12 = 0.0, h22 = 0.0;  // tangent Hessian block, m
+  double h11 = 0.0, h12 = 0.0, h22 = 0.0;  // tangent Hessian block, m (after hessian())
+  // What point() leaves for hessian(), in the shape frame: the octant's squared semi-axes m,
+  // M n_local and 1 / h_local.
+  Vec3 m, mn;
+  double inv_h = 0.0;
 };
 
 /// Sphere of radius r centred at c: h(n) = n.c + r, Hessian block = r I.
@@ -30,9 +37,11 @@ struct PosedSphere {
   double radius;
 
   double value(const Vec3& n) const { return dot(n, center) + radius; }
-  void eval(const Vec3& n, const Vec3&, const Vec3&, SupportEval& e) const {
+  void point(const Vec3& n, SupportEval& e) const {
     e.value = dot(n, center) + radius;
     e.point = center + n * radius;
+  }
+  void hessian(const Vec3&, const Vec3&, SupportEval& e) const {
     e.h11 = e.h22 = radius;
     e.h12 = 0.0;
   }
@@ -67,7 +76,7 @@ struct PosedOctantShape {
     const Vec3 m = squares_for(nl);
     return dot(n, origin) + std::sqrt(m.x * nl.x * nl.x + m.y * nl.y * nl.y + m.z * nl.z * nl.z);
   }
-  void eval(const Vec3& n, const Vec3& t1, const Vec3& t2, SupportEval& e) const {
+  void point(const Vec3& n, SupportEval& e) const {
     const Vec3 nl = rot.transpose_times(n);
     const Vec3 m = squares_for(nl);
     const Vec3 mn{m.x * nl.x, m.y * nl.y, m.z * nl.z};
@@ -75,6 +84,14 @@ struct PosedOctantShape {
     const double inv_h = 1.0 / h;
     e.value = dot(n, origin) + h;
     e.point = origin + rot * (mn * inv_h);
+    e.m = m;
+    e.mn = mn;
+    e.inv_h = inv_h;
+  }
+  void hessian(const Vec3& t1, const Vec3& t2, SupportEval& e) const {
+    const Vec3& m = e.m;
+    const Vec3& mn = e.mn;
+    const double inv_h = e.inv_h;
     const Vec3 u1 = rot.transpose_times(t1), u2 = rot.transpose_times(t2);
     const double p1 = dot(mn, u1) * inv_h, p2 = dot(mn, u2) * inv_h;
     e.h11 = (m.x * u1.x * u1.x + m.y * u1.y * u1.y + m.z * u1.z * u1.z - p1 * p1) * inv_h;
@@ -96,8 +113,9 @@ template <class Shape>
 struct Reflected {
   const Shape& s;
   double value(const Vec3& n) const { return s.value(-n); }
-  void eval(const Vec3& n, const Vec3& t1, const Vec3& t2, SupportEval& e) const {
-    s.eval(-n, t1, t2, e);  // Hessian of n -> h(-n) is H(-n): two sign flips cancel
+  void point(const Vec3& n, SupportEval& e) const { s.point(-n, e); }
+  void hessian(const Vec3& t1, const Vec3& t2, SupportEval& e) const {
+    s.hessian(t1, t2, e);  // Hessian of n -> h(-n) is H(-n): two sign flips cancel
   }
 };
 
