@@ -77,9 +77,12 @@ struct Seed {
 };
 
 // Min-heap order on (gap, order): seeds are popped best first, only as many as the runs need.
-inline bool worse_seed(const Seed& x, const Seed& y) {
-  return x.gap > y.gap || (x.gap == y.gap && x.order > y.order);
-}
+// A function object (not a function pointer), so the heap operations inline it.
+struct WorseSeed {
+  bool operator()(const Seed& x, const Seed& y) const {
+    return x.gap > y.gap || (x.gap == y.gap && x.order > y.order);
+  }
+};
 
 // Global minimum of h_A(n) + h_B(-n): rank seeds by gap, run Newton from the best distinct
 // ones. A separated pair has a single minimum among negative gaps (the sublevel cones
@@ -123,7 +126,7 @@ GapSolution global_gap(const SA& sa, const SB& sb, double length, const ContactO
   for (const Vec3& d : spherical_design()) add(d);
   // Best first, lazily: a heap (O(k)), popped per run, instead of sorting all 64 seeds when a
   // separated pair needs one run and an overlapping one at most cold_starts.
-  std::make_heap(seeds, seeds + k, worse_seed);
+  std::make_heap(seeds, seeds + k, WorseSeed{});
 
   const GapSolverOptions gopt{opt.tolerance, opt.max_iterations, opt.curvature};
   GapSolution best;
@@ -133,7 +136,7 @@ GapSolution global_gap(const SA& sa, const SB& sb, double length, const ContactO
   int nfound = 0, runs = 0, total_iterations = 0;
   const int max_runs = std::clamp(opt.cold_starts, 1, kMaxRuns);
   for (int left = k; left > 0 && runs < max_runs; --left) {
-    std::pop_heap(seeds, seeds + left, worse_seed);
+    std::pop_heap(seeds, seeds + left, WorseSeed{});
     const Seed& seed = seeds[left - 1];  // the best seed not yet considered
     // Skip seeds next to a minimum already found (within ~3.6 degrees) or to a seed already
     // run (~11 degrees): distinct minima can lie close together, so the exclusion is tight.
