@@ -163,10 +163,12 @@ GapSolution global_gap(const SA& sa, const SB& sb, double length, const ContactO
 template <class SA, class SB>
 ContactResult solve_pair(const SA& sa, const SB& sb, double length, ContactCache* cache,
                          const ContactOptions& opt) {
-  GapSolution sol;
-  if (cache && cache->valid) {
-    sol = solve_gap(sa, sb, cache->normal, length,
-                    {opt.tolerance, opt.max_iterations, opt.curvature});
+  // Built in place (no copy of the solution and its support evaluations).
+  const bool warm = cache && cache->valid;
+  GapSolution sol = warm ? solve_gap(sa, sb, cache->normal, length,
+                                     {opt.tolerance, opt.max_iterations, opt.curvature})
+                         : global_gap(sa, sb, length, opt);
+  if (warm) {
     if (!sol.converged || opt.verify_warm) {
       const int warm_iterations = sol.iterations;
       GapSolution g = global_gap(sa, sb, length, opt);
@@ -174,8 +176,6 @@ ContactResult solve_pair(const SA& sa, const SB& sb, double length, ContactCache
       if (!sol.converged || (g.converged && g.gap < sol.gap)) sol = g;
       else sol.iterations = g.iterations;
     }
-  } else {
-    sol = global_gap(sa, sb, length, opt);
   }
   if (cache) {
     cache->normal = sol.normal;

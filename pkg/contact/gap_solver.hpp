@@ -67,7 +67,8 @@ GapSolution solve_gap(const SA& sa, const SB& sb, Vec3 n, double length,
                       const GapSolverOptions& opt) {
   GapSolution sol;
   Vec3 t1, t2;
-  SupportEval ea, eb;
+  SupportEval& ea = sol.a;  // evaluated in place: the solution's own support evaluations
+  SupportEval& eb = sol.b;
   detail::eval_pair(sa, sb, n, t1, t2, ea, eb);
   bool hessian = false;  // whether ea, eb hold the Hessian blocks at n
   double g = ea.value + eb.value;
@@ -177,8 +178,6 @@ GapSolution solve_gap(const SA& sa, const SB& sb, Vec3 n, double length,
   if (opt.hessian && !hessian) detail::hessian_pair(sa, sb, t1, t2, ea, eb);
   sol.normal = n;
   sol.gap = g;
-  sol.a = ea;
-  sol.b = eb;
   sol.iterations = it;
   return sol;
 }
