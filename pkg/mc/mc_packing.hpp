@@ -208,7 +208,8 @@ class MonteCarloPacking {
   std::vector<std::uint8_t> images_;
   std::vector<Ball> ball_;
   Vec3 image_table_[27];  // image_offset() by code, for the current box
-  // The near pairs (bounding spheres overlap), in pair order: near_[0, near_count_).
+  // The near pairs (balls overlap if every particle is a sphere, else boxes), in pair order:
+  // near_[0, near_count_).
   std::vector<std::uint32_t> near_;
   std::size_t near_count_ = 0;
   std::vector<std::size_t> near_chunk_;  // per thread: count found in its chunk

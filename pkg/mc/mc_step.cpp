@@ -232,17 +232,19 @@ inline double MonteCarloPacking::support(std::size_t i, const Vec3& n) const {
 }
 
 bool MonteCarloPacking::separated(const Pair& p, const Vec3& offset) const {
-  // For a near pair (bounding spheres and boxes overlap): a separating plane,
-  // h_i(n) + h_j(-n) < 0, is an exact certificate of no overlap, so the kernel is not needed
+  // For a near pair (boxes overlap): bounding spheres apart, or a separating plane:
+  // h_i(n) + h_j(-n) < 0 is an exact certificate of no overlap, so the kernel is not needed
   // for pairs that stay apart.
+  const Vec3 d = origin_[p.j] + offset - origin_[p.i];
+  const double reach = bound_[p.i] + bound_[p.j];
+  const double d2 = norm2(d);
+  if (d2 > reach * reach) return true;
   // The cached normal (the last query's), else the line between the origins: the kernel's
   // cache is left as it is, so a first query still takes the kernel's global search.
   Vec3 n;
   if (p.cache.valid) {
     n = p.cache.normal;
   } else {
-    const Vec3 d = origin_[p.j] + offset - origin_[p.i];
-    const double d2 = norm2(d);
     if (!(d2 > 0.0)) return false;
     n = d / std::sqrt(d2);
   }
@@ -264,9 +266,9 @@ void MonteCarloPacking::index_pairs() {
 }
 
 void MonteCarloPacking::find_near_pairs() {
-  // Bounding spheres about the origins and the boxes (the pair loop's tests per candidate):
-  // most candidates are apart, so this pass over packed keys, balls and boxes leaves the rest
-  // of the evaluation to the few near ones. Each thread scans a contiguous chunk into its own part
+  // One cheap test per candidate, bounding spheres or boxes: most candidates are apart, so
+  // this pass over packed keys and balls or boxes leaves the rest of the evaluation to the few
+  // near ones. Each thread scans a contiguous chunk into its own part
   // of near_, then the parts are closed up: pair order whatever the thread count.
   for (int code = 0; code < 27; ++code) {
     const std::int8_t shift[3] = {static_cast<std::int8_t>(code / 9 - 1),
@@ -285,9 +287,10 @@ void MonteCarloPacking::find_near_pairs() {
   const Vec3* table = image_table_;
   std::uint32_t* out = near_.data();
   std::size_t* found = near_chunk_.data();
-  // Spheres only: the balls are the bodies. Otherwise the boxes too, which are much tighter
-  // than the balls for elongated or flat particles.
-  const Aabb* box = all_spheres_ ? nullptr : aabb_.data();
+  // Spheres only: the balls, which are the bodies. Otherwise the boxes, which are much tighter
+  // than the balls for elongated or flat particles (the balls are tested in the next pass).
+  const bool balls = all_spheres_;
+  const Aabb* box = aabb_.data();
 #pragma omp parallel num_threads(threads) if (threads > 1)
   {
 #ifdef _OPENMP
@@ -297,24 +300,29 @@ void MonteCarloPacking::find_near_pairs() {
 #endif
     const std::size_t lo = m * t / nt, hi = m * (t + 1) / nt;
     std::size_t c = lo;
-    for (std::size_t k = lo; k < hi; ++k) {
-      const std::uint32_t i = key[k].i, j = key[k].j;
-      const Ball& bi = ball[i];
-      const Ball& bj = ball[j];
-      const Vec3& off = table[image[k]];
-      const double dx = (bj.x + off.x) - bi.x, dy = (bj.y + off.y) - bi.y,
-                   dz = (bj.z + off.z) - bi.z;
-      const double reach = bi.r + bj.r;
-      bool near = dx * dx + dy * dy + dz * dz <= reach * reach;
-      if (box) {  // boxes_overlap(box[i], box[j], off, 0), without branches
-        const Aabb& a = box[i];
-        const Aabb& b = box[j];
-        near = near & !(a.hi.x < b.lo.x + off.x) & !(b.hi.x + off.x < a.lo.x) &
-               !(a.hi.y < b.lo.y + off.y) & !(b.hi.y + off.y < a.lo.y) &
-               !(a.hi.z < b.lo.z + off.z) & !(b.hi.z + off.z < a.lo.z);
+    if (balls) {
+      for (std::size_t k = lo; k < hi; ++k) {
+        const Ball& bi = ball[key[k].i];
+        const Ball& bj = ball[key[k].j];
+        const Vec3& off = table[image[k]];
+        const double dx = (bj.x + off.x) - bi.x, dy = (bj.y + off.y) - bi.y,
+                     dz = (bj.z + off.z) - bi.z;
+        const double reach = bi.r + bj.r;
+        out[c] = static_cast<std::uint32_t>(k);
+        c += dx * dx + dy * dy + dz * dz <= reach * reach ? 1 : 0;
       }
-      out[c] = static_cast<std::uint32_t>(k);
-      c += near ? 1 : 0;
+    } else {
+      for (std::size_t k = lo; k < hi; ++k) {
+        // boxes_overlap(box[i], box[j], off, 0), without branches
+        const Aabb& a = box[key[k].i];
+        const Aabb& b = box[key[k].j];
+        const Vec3& off = table[image[k]];
+        const bool near = !(a.hi.x < b.lo.x + off.x) & !(b.hi.x + off.x < a.lo.x) &
+                          !(a.hi.y < b.lo.y + off.y) & !(b.hi.y + off.y < a.lo.y) &
+                          !(a.hi.z < b.lo.z + off.z) & !(b.hi.z + off.z < a.lo.z);
+        out[c] = static_cast<std::uint32_t>(k);
+        c += near ? 1 : 0;
+      }
     }
     found[t] = c - lo;
     if (nt < threads) {  // fewer threads than asked: the chunks nobody took are empty
@@ -345,8 +353,12 @@ void MonteCarloPacking::evaluate_pairs() {
     slot.relative = 0.0;
     const Vec3& off = image_table_[images_[k]];
     if (sphere_[p.i] & sphere_[p.j]) {
-      // Two spheres (their balls overlap): contact()'s own analytic path gives the depth, and
-      // the move has no rotation (the normal passes through both centres).
+      // Two spheres: the centre distance decides (as in the first pass when every particle is
+      // a sphere), contact()'s own analytic path gives the depth, and the move has no rotation
+      // (the normal passes through both centres).
+      const Vec3 d = origin_[p.j] + off - origin_[p.i];
+      const double reach = bound_[p.i] + bound_[p.j];
+      if (norm2(d) > reach * reach) continue;
       const ContactResult r = sphere_sphere_contact(bound_[p.i], origin_[p.i], bound_[p.j],
                                                     origin_[p.j] + off, &p.cache);
       if (!(std::isfinite(r.depth) && r.depth > 0.0 && is_finite(r.normal))) continue;
