@@ -202,7 +202,7 @@ class MonteCarloPacking {
   std::vector<Aabb> aabb_;
   std::vector<CandidatePair> candidates_;
   std::vector<Pair> pairs_, next_pairs_;
-  // pairs_ as the bounding-sphere pass reads them (index_pairs() after every change of
+  // pairs_ as the near-pair pass reads them (index_pairs() after every change of
   // pairs_): bodies, and the image shift as code 9 (sx + 1) + 3 (sy + 1) + (sz + 1).
   std::vector<PairKey> keys_;
   std::vector<std::uint8_t> images_;
