@@ -204,8 +204,8 @@ class MonteCarloPacking {
   std::vector<Pair> pairs_, next_pairs_;
   // pairs_ as the near-pair pass reads them (index_pairs() after every change of
   // pairs_): bodies, and the image shift as code 9 (sx + 1) + 3 (sy + 1) + (sz + 1).
-  std::vector<PairKey> keys_;
-  std::vector<std::uint8_t> images_;
+  std::vector<PairKey> keys_, next_keys_;
+  std::vector<std::uint8_t> images_, next_images_;
   std::vector<Ball> ball_;
   Vec3 image_table_[27];  // image_offset() by code, for the current box
   // The near pairs (balls overlap if every particle is a sphere, else boxes), in pair order:

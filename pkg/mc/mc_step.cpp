@@ -18,11 +18,13 @@ namespace polyell {
 
 namespace {
 
-bool key_less(const std::uint32_t ai, const std::uint32_t aj, const std::int8_t* as,
-              const std::uint32_t bi, const std::uint32_t bj, const std::int8_t* bs) {
-  if (ai != bi) return ai < bi;
-  if (aj != bj) return aj < bj;
-  return std::lexicographical_compare(as, as + 3, bs, bs + 3);
+// A pair's sort key (i, j, shift) as two integers: the bodies, and the image code
+// 9 (sx + 1) + 3 (sy + 1) + (sz + 1), which orders shifts lexicographically.
+inline std::uint64_t body_key(std::uint32_t i, std::uint32_t j) {
+  return (static_cast<std::uint64_t>(i) << 32) | j;
+}
+inline std::uint8_t image_code(const std::int8_t shift[3]) {
+  return static_cast<std::uint8_t>(9 * (shift[0] + 1) + 3 * (shift[1] + 1) + (shift[2] + 1));
 }
 
 bool boxes_overlap(const Aabb& a, const Aabb& b, const Vec3& offset_b, double margin) {
@@ -207,24 +209,34 @@ void MonteCarloPacking::merge_pairs(double margin) {
   rebuild_ = false;
   ++rebuilds_;
   // Both lists are sorted by (i, j, shift): the new pairs carry the warm-start caches of the
-  // surviving ones.
+  // surviving ones (matched on the old pairs' packed keys).
   next_pairs_.resize(candidates_.size());
+  next_keys_.resize(candidates_.size());
+  next_images_.resize(candidates_.size());
   std::size_t o = 0;
+  const std::size_t old = pairs_.size();
   for (std::size_t k = 0; k < candidates_.size(); ++k) {
     const CandidatePair& c = candidates_[k];
+    const std::uint64_t bodies = body_key(c.i, c.j);
+    const std::uint8_t code = image_code(c.shift);
+    while (o < old) {
+      const std::uint64_t ob = body_key(keys_[o].i, keys_[o].j);
+      if (ob > bodies || (ob == bodies && images_[o] >= code)) break;
+      ++o;
+    }
+    const bool kept =
+        o < old && body_key(keys_[o].i, keys_[o].j) == bodies && images_[o] == code;
     Pair& p = next_pairs_[k];
     p.i = c.i;
     p.j = c.j;
     std::copy(c.shift, c.shift + 3, p.shift);
-    while (o < pairs_.size() &&
-           key_less(pairs_[o].i, pairs_[o].j, pairs_[o].shift, p.i, p.j, p.shift))
-      ++o;
-    const bool kept =
-        o < pairs_.size() && !key_less(p.i, p.j, p.shift, pairs_[o].i, pairs_[o].j, pairs_[o].shift);
     p.cache = kept ? pairs_[o].cache : ContactCache{};
+    next_keys_[k] = {c.i, c.j};
+    next_images_[k] = code;
   }
   pairs_.swap(next_pairs_);
-  index_pairs();
+  keys_.swap(next_keys_);
+  images_.swap(next_images_);
 }
 
 inline double MonteCarloPacking::support(std::size_t i, const Vec3& n) const {
@@ -260,8 +272,7 @@ void MonteCarloPacking::index_pairs() {
     const Pair& p = pairs_[k];
     assert(std::abs(p.shift[0]) <= 1 && std::abs(p.shift[1]) <= 1 && std::abs(p.shift[2]) <= 1);
     keys_[k] = {p.i, p.j};
-    images_[k] = static_cast<std::uint8_t>(9 * (p.shift[0] + 1) + 3 * (p.shift[1] + 1) +
-                                           (p.shift[2] + 1));
+    images_[k] = image_code(p.shift);
   }
 }
 
