@@ -4,12 +4,14 @@
 // 7098-7104, extended to (poly-)ellipsoids with rotations (the study, sec. "Extended Monte
 // Carlo Model"). One step:
 //   1. find overlapping pairs: candidates from BroadPhase on world AABBs inflated by a skin,
-//      then the current AABBs, the bounding spheres, a separating-plane certificate (the
-//      cached normal, or the centre line before the first query) and the warm-started kernel
-//      (one ContactCache per pair, kept while it is a candidate). The candidates are rebuilt
-//      only when two particles could have closed the skin: with the reference poses of the
-//      last rebuild carried through the growth (affine, so it only widens the gaps between
-//      boxes), no surface point of i has moved further than
+//      then a first pass over all candidates with the current AABBs (the bounding spheres
+//      when every particle is a sphere), and for the near pairs it keeps, the bounding
+//      spheres, a separating-plane certificate (the cached normal, or the centre line before
+//      the first query) and the warm-started kernel (one ContactCache per pair, kept while it
+//      is a candidate). The candidates are rebuilt only when two particles could have closed
+//      the skin: with the reference poses of the last rebuild carried through the growth
+//      (affine, so it only widens the gaps between boxes), no surface point of i has moved
+//      further than
 //          delta_i = |c_i - c_i^ref| + 2 sin(theta_i / 2) reach_i
 //      (theta_i: angle of q_i q_i^ref*, reach_i: centroid-to-surface bound; no rotation term
 //      for a sphere, which occupies the same ball however it turns), and the list is
@@ -27,7 +29,7 @@
 //      end.
 // Particles are placed with uniform centroids and orientations (rng.hpp) in the cube of
 // side L0 = [(1/phi0) sum v_i]^(1/3). Final packing fraction phi = sum v_i / box volume.
-// Jacobi steps evaluate pairs in parallel into per-pair slots and sum them per particle in
+// Jacobi steps evaluate the near pairs in parallel into per-pair slots and sum them per particle in
 // a fixed order: the result is bitwise independent of the thread count. Buffers are kept
 // between steps, so a step allocates nothing once they have reached their high-water mark.
 // Storage order: once the start poses exist, the particles are stored in the Morton (Z-curve)

@@ -279,8 +279,8 @@ void MonteCarloPacking::index_pairs() {
 void MonteCarloPacking::find_near_pairs() {
   // One cheap test per candidate, bounding spheres or boxes: most candidates are apart, so
   // this pass over packed keys and balls or boxes leaves the rest of the evaluation to the few
-  // near ones. Each thread scans a contiguous chunk into its own part
-  // of near_, then the parts are closed up: pair order whatever the thread count.
+  // near ones. Each thread scans a contiguous chunk into its own part of near_, then the
+  // parts are closed up: pair order whatever the thread count.
   for (int code = 0; code < 27; ++code) {
     const std::int8_t shift[3] = {static_cast<std::int8_t>(code / 9 - 1),
                                   static_cast<std::int8_t>(code / 3 % 3 - 1),
@@ -302,6 +302,7 @@ void MonteCarloPacking::find_near_pairs() {
   // than the balls for elongated or flat particles (the balls are tested in the next pass).
   const bool balls = all_spheres_;
   const Aabb* box = aabb_.data();
+  int team = 1;
 #pragma omp parallel num_threads(threads) if (threads > 1)
   {
 #ifdef _OPENMP
@@ -336,14 +337,11 @@ void MonteCarloPacking::find_near_pairs() {
       }
     }
     found[t] = c - lo;
-    if (nt < threads) {  // fewer threads than asked: the chunks nobody took are empty
-#pragma omp single
-      for (int u = nt; u < threads; ++u) found[u] = 0;
-    }
+    if (t == 0) team = nt;  // the team may be smaller than asked: the chunks are its own
   }
   std::size_t count = found[0];
-  for (int t = 1; t < threads; ++t) {
-    const std::size_t lo = m * t / threads;
+  for (int t = 1; t < team; ++t) {
+    const std::size_t lo = m * t / team;
     std::copy(out + lo, out + lo + found[t], out + count);
     count += found[t];
   }

@@ -270,24 +270,27 @@ TEST(McPacking, AdaptiveSkinNeverMissesAnOverlap) {
   // Before every step, an independent query (a fresh broad phase, contacts()) counts the
   // overlapping pairs of the configuration that step evaluates: the candidate list, with the
   // skin widened while the early moves are large, must find every one of them. Spheres (exact
-  // on both paths) and prolates (the queries' tolerances differ: grazing pairs aside).
-  for (const bool spheres : {true, false}) {
+  // on both paths; the near-pair pass tests balls), prolates (the queries' tolerances differ:
+  // grazing pairs aside, touching or a hair apart; the pass tests boxes) and both mixed.
+  for (const char* kind : {"spheres", "prolates", "mixed"}) {
+    const std::string k_name = kind;
     std::vector<Axes> axes;
     for (int k = 0; k < 400; ++k) {
       const double r = 0.6 + 0.8 * (k % 7) / 6.0;
-      axes.push_back(spheres ? sphere_axes(r) : scaled({1.0, 1.0, 0.4, 0.4, 0.4, 0.4}, r));
+      const bool sphere = k_name == "spheres" || (k_name == "mixed" && k % 2 == 0);
+      axes.push_back(sphere ? sphere_axes(r) : scaled({1.0, 1.0, 0.4, 0.4, 0.4, 0.4}, r));
     }
     MonteCarloPacking mc(axes, 3);
     for (int s = 0; s < 80 && !mc.converged(); ++s) {
       std::size_t expected = 0, grazing = 0;
-      for (const McContact& c : mc.contacts(0.0)) {
+      for (const McContact& c : mc.contacts(1e-6)) {  // a hair apart included
         expected += c.depth > 0.0 ? 1 : 0;
         grazing += std::fabs(c.depth) < 1e-9 ? 1 : 0;
       }
       mc.step(1);
       EXPECT_NEAR(static_cast<double>(mc.overlap_count()), static_cast<double>(expected),
                   static_cast<double>(grazing))
-          << (spheres ? "spheres" : "prolates") << ", step " << s;
+          << kind << ", step " << s;
     }
     EXPECT_GT(mc.rebuilds(), 10);
   }
