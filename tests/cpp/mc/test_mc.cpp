@@ -13,6 +13,7 @@
 #include "contact/contact.hpp"
 #include "mc/mc_packing.hpp"
 #include "shape/random.hpp"
+#include "shape/snapshot.hpp"
 
 namespace polyell {
 namespace {
@@ -413,6 +414,23 @@ TEST(McSnapshot, DamagedOrForeignSnapshotIsRefusedAndChangesNothing) {
   bigger[7] = sphere_axes(0.6);
   MonteCarloPacking larger(bigger, 1, o);
   refused(larger, saved, "particle 7 semi-axis 0");
+  // Forged (checksum recomputed): the last stored pair's image shift set to 2, which the pair
+  // loop's 27-image table cannot index. Layout from the end: checksum 8, converged 1, overlap
+  // count 8, phi and eps histories (8 + 8 per step each), reference overlap 8 and step 8, the
+  // section name "progress" (8 + 8); before them the pairs, 65 bytes each (i, j and the three
+  // shifts as 8-byte integers, the cached normal 24, valid 1).
+  const std::size_t steps = static_cast<std::size_t>(a.steps());
+  const std::size_t pairs_end = saved.size() - 8 - 1 - 8 - 2 * (8 + 8 * steps) - 16 - 16;
+  std::string forged = saved;
+  const std::size_t shift_x = pairs_end - 65 + 16;
+  ASSERT_EQ(forged.substr(shift_x, 8).find_first_not_of(std::string("\0\1\xff", 3)),
+            std::string::npos);  // a shift in {-1, 0, 1}: the layout above holds
+  for (int k = 0; k < 8; ++k) forged[shift_x + k] = k == 0 ? '\2' : '\0';
+  const std::uint64_t sum = SnapshotWriter::fnv1a(forged.data(), forged.size() - 8);
+  for (int k = 0; k < 8; ++k)
+    forged[forged.size() - 8 + k] = static_cast<char>((sum >> (8 * k)) & 0xffu);
+  refused(b, forged, "periodic image shift 2 outside [-1, 1]");
+  EXPECT_EQ(b.save_state(), before);
 }
 
 TEST(McPacking, StorageOrderIsHiddenFromTheCaller) {
