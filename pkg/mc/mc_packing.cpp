@@ -75,9 +75,7 @@ void MonteCarloPacking::init(const std::vector<std::array<double, 6>>& semi_axes
   next_pairs_.reserve(pairs);
   candidates_.reserve(pairs);
   keys_.reserve(pairs);
-  next_keys_.reserve(pairs);
   images_.reserve(pairs);
-  next_images_.reserve(pairs);
   near_.reserve(pairs);
   slots_.reserve(pairs);
   moves_.reserve(pairs);

@@ -29,9 +29,10 @@
 //      end.
 // Particles are placed with uniform centroids and orientations (rng.hpp) in the cube of
 // side L0 = [(1/phi0) sum v_i]^(1/3). Final packing fraction phi = sum v_i / box volume.
-// Jacobi steps evaluate the near pairs in parallel into per-pair slots and sum them per particle in
-// a fixed order: the result is bitwise independent of the thread count. Buffers are kept
-// between steps, so a step allocates nothing once they have reached their high-water mark.
+// Jacobi steps evaluate the near pairs in parallel into per-pair slots and sum them per
+// particle in a fixed order: the result is bitwise independent of the thread count. Buffers
+// are kept between steps, so a step allocates nothing once they have reached their
+// high-water mark.
 // Storage order: once the start poses exist, the particles are stored in the Morton (Z-curve)
 // order of their start centroids over the box (10 bits per axis, ties by user index), for
 // memory locality of the pair loops. The public API maps back: every accessor, contact and
@@ -125,13 +126,13 @@ class MonteCarloPacking {
     std::int8_t shift[3];
     ContactCache cache;
   };
-  struct PairKey {  // the pair loop's copy of a Pair's bodies, and its image as a code
+  struct PairKey {  // the pair loop's copy of a Pair's bodies (its image code: images_)
     std::uint32_t i, j;
   };
   struct Ball {  // bounding sphere about the shape-frame origin, world
     double x, y, z, r;
   };
-  struct PairSlot {  // result of one near pair's evaluation; its move is in moves_ when overlapping
+  struct PairSlot {  // one near pair's evaluation; its move is in moves_ when overlapping
     double relative;  // depth / (R_i + R_j), 0 if not overlapping
     bool overlapping;
   };
@@ -206,8 +207,8 @@ class MonteCarloPacking {
   std::vector<Pair> pairs_, next_pairs_;
   // pairs_ as the near-pair pass reads them (index_pairs() after every change of
   // pairs_): bodies, and the image shift as code 9 (sx + 1) + 3 (sy + 1) + (sz + 1).
-  std::vector<PairKey> keys_, next_keys_;
-  std::vector<std::uint8_t> images_, next_images_;
+  std::vector<PairKey> keys_;
+  std::vector<std::uint8_t> images_;
   std::vector<Ball> ball_;
   Vec3 image_table_[27];  // image_offset() by code, for the current box
   // The near pairs (balls overlap if every particle is a sphere, else boxes), in pair order:

@@ -27,12 +27,22 @@ inline std::uint8_t image_code(const std::int8_t shift[3]) {
   return static_cast<std::uint8_t>(9 * (shift[0] + 1) + 3 * (shift[1] + 1) + (shift[2] + 1));
 }
 
+// Boxes a and b (translated by offset_b), each inflated by margin, overlap.
 bool boxes_overlap(const Aabb& a, const Aabb& b, const Vec3& offset_b, double margin) {
   for (int k = 0; k < 3; ++k) {
     if (a.hi[k] + margin < b.lo[k] + offset_b[k] - margin) return false;
     if (b.hi[k] + offset_b[k] + margin < a.lo[k] - margin) return false;
   }
   return true;
+}
+
+// The same test without a margin (bitwise its answer for margin 0) and without branches: the
+// near-pair pass asks it of every candidate, with an unpredictable outcome.
+inline bool boxes_overlap(const Aabb& a, const Aabb& b, const Vec3& offset_b) {
+  bool overlap = true;
+  for (int k = 0; k < 3; ++k)
+    overlap = overlap & !(a.hi[k] < b.lo[k] + offset_b[k]) & !(b.hi[k] + offset_b[k] < a.lo[k]);
+  return overlap;
 }
 
 // Below this many items a parallel region costs more than it saves (and on a loaded machine a
@@ -211,8 +221,6 @@ void MonteCarloPacking::merge_pairs(double margin) {
   // Both lists are sorted by (i, j, shift): the new pairs carry the warm-start caches of the
   // surviving ones (matched on the old pairs' packed keys).
   next_pairs_.resize(candidates_.size());
-  next_keys_.resize(candidates_.size());
-  next_images_.resize(candidates_.size());
   std::size_t o = 0;
   const std::size_t old = pairs_.size();
   for (std::size_t k = 0; k < candidates_.size(); ++k) {
@@ -231,12 +239,9 @@ void MonteCarloPacking::merge_pairs(double margin) {
     p.j = c.j;
     std::copy(c.shift, c.shift + 3, p.shift);
     p.cache = kept ? pairs_[o].cache : ContactCache{};
-    next_keys_[k] = {c.i, c.j};
-    next_images_[k] = code;
   }
   pairs_.swap(next_pairs_);
-  keys_.swap(next_keys_);
-  images_.swap(next_images_);
+  index_pairs();
 }
 
 inline double MonteCarloPacking::support(std::size_t i, const Vec3& n) const {
@@ -285,9 +290,8 @@ void MonteCarloPacking::find_near_pairs() {
     const std::int8_t shift[3] = {static_cast<std::int8_t>(code / 9 - 1),
                                   static_cast<std::int8_t>(code / 3 % 3 - 1),
                                   static_cast<std::int8_t>(code % 3 - 1)};
-    image_table_[code] = image_offset(shift);
+    image_table_[code] = image_offset(shift);  // code 13, inside the box: exactly 0
   }
-  image_table_[13] = Vec3{};  // inside the box: no offset
   const std::size_t m = keys_.size();
   if (near_.size() < m) near_.resize(m);
   const int threads = parallel(static_cast<long>(m)) ? thread_count() : 1;
@@ -325,15 +329,8 @@ void MonteCarloPacking::find_near_pairs() {
       }
     } else {
       for (std::size_t k = lo; k < hi; ++k) {
-        // boxes_overlap(box[i], box[j], off, 0), without branches
-        const Aabb& a = box[key[k].i];
-        const Aabb& b = box[key[k].j];
-        const Vec3& off = table[image[k]];
-        const bool near = !(a.hi.x < b.lo.x + off.x) & !(b.hi.x + off.x < a.lo.x) &
-                          !(a.hi.y < b.lo.y + off.y) & !(b.hi.y + off.y < a.lo.y) &
-                          !(a.hi.z < b.lo.z + off.z) & !(b.hi.z + off.z < a.lo.z);
         out[c] = static_cast<std::uint32_t>(k);
-        c += near ? 1 : 0;
+        c += boxes_overlap(box[key[k].i], box[key[k].j], table[image[k]]) ? 1 : 0;
       }
     }
     found[t] = c - lo;
