@@ -8,6 +8,7 @@ option(POLYELL_BUILD_BENCH "Build the Google Benchmark programs in bench/" ON)
 option(POLYELL_OPENMP "Parallelise engines with OpenMP" ON)
 option(POLYELL_SANITIZE "Build with AddressSanitizer + UndefinedBehaviorSanitizer" OFF)
 option(POLYELL_WERROR "Treat compiler warnings as errors" OFF)
+option(POLYELL_YADE "Build the YADE plugin (skipped with a message when yade or its headers are missing)" ON)
 
 if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
   set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)

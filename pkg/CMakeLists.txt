@@ -19,3 +19,10 @@ add_subdirectory(contact)
 add_subdirectory(dem)
 add_subdirectory(mc)
 add_subdirectory(metrics)
+
+# The YADE plugin (its own libraries, on top of polyell_core): see yade/CMakeLists.txt.
+if(POLYELL_YADE)
+  add_subdirectory(yade)
+else()
+  set(POLYELL_YADE_BUILT OFF CACHE INTERNAL "")
+endif()

@@ -5,7 +5,7 @@ foreach(step configure build test)
   if(step STREQUAL "configure")
     set(cmd ${CMAKE_COMMAND} -S ${SOURCE_DIR} -B ${BUILD_DIR} -DCMAKE_BUILD_TYPE=RelWithDebInfo
             -DPOLYELL_SANITIZE=ON -DPOLYELL_BUILD_PYTHON=OFF -DPOLYELL_BUILD_BENCH=OFF
-            -DPOLYELL_TEST_SANITIZERS=OFF)
+            -DPOLYELL_TEST_SANITIZERS=OFF -DPOLYELL_YADE=OFF)
   elseif(step STREQUAL "build")
     set(cmd ${CMAKE_COMMAND} --build ${BUILD_DIR} -j2)
   else()

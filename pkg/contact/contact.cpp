@@ -242,6 +242,17 @@ ContactResult wall_contact(const PolyEllipsoid& a, const Vec3& pa, const Quat& q
   return r;
 }
 
+ContactResult contact_sphere(const PolyEllipsoid& a, const Vec3& pa, const Mat3& qa,
+                             double radius, const Vec3& center, ContactCache* cache,
+                             const ContactOptions& opt) {
+  if (a.kind() == ShapeKind::Sphere && radius > 0.0)
+    return sphere_sphere_contact(a.max_semi_axis(), pa, radius, center, cache);
+  // A point has no curvature of its own: radius_b is its radius (0), not the solver's block.
+  ContactResult r = dispatch_a(a, pa, qa, PosedSphere{center, radius}, radius, cache, opt);
+  r.radius_b = radius;
+  return r;
+}
+
 double signed_distance(const PolyEllipsoid& shape, const Vec3& p, const ContactOptions& opt) {
   if (shape.kind() == ShapeKind::Sphere) return norm(p) - shape.max_semi_axis();
   // sd(p) = -min_n (h(n) - n . p): the gap of the shape and the point p (a sphere of radius 0).

@@ -64,6 +64,14 @@ ContactResult contact(const PolyEllipsoid& a, const Vec3& pos_a, const Mat3& rot
                       const PolyEllipsoid& b, const Vec3& pos_b, const Mat3& rot_b,
                       ContactCache* cache = nullptr, const ContactOptions& options = {});
 
+/// A against a sphere of radius r >= 0 centred at c (r = 0: a point, depth = minus its signed
+/// distance to A and point_a its closest or deepest point on A), without building a
+/// PolyEllipsoid for the sphere: the mixed sphere / poly-ellipsoid path of a host code (YADE).
+/// Fields and cache as for contact(); radius_b = r.
+ContactResult contact_sphere(const PolyEllipsoid& a, const Vec3& pos_a, const Mat3& rot_a,
+                             double radius, const Vec3& center, ContactCache* cache = nullptr,
+                             const ContactOptions& options = {});
+
 /// Two spheres of radii ra, rb centred at ca, cb: the analytic contact() of two spheres
 /// (inline: the DEM sphere path calls it per pair and step). Coincident centres take the
 /// cached normal, else +z. The cache is updated when non-null.

@@ -104,6 +104,25 @@ ContactLaw::ContactLaw(const Material& material)
   tangential_ratio_ = 4.0 * tangential_.effective_shear / normal_.effective_young;
 }
 
+ContactLaw::ContactLaw(const HertzNormal& normal, const ViscousDamping& damping,
+                       const MindlinTangential& tangential, const RollingResistance& rolling)
+    : normal_(normal), damping_(damping), tangential_(tangential), rolling_(rolling) {
+  auto check = [](double v, bool positive, const char* name) {
+    if (!std::isfinite(v) || v < 0.0 || (positive && v == 0.0)) {
+      std::ostringstream msg;
+      msg << name << " must be finite and " << (positive ? "> 0" : ">= 0") << ", got " << v;
+      throw std::invalid_argument(msg.str());
+    }
+  };
+  check(normal.effective_young, true, "effective Young's modulus E*");
+  check(damping.zeta, false, "damping ratio");
+  check(tangential.effective_shear, true, "effective shear modulus G*");
+  check(tangential.friction, false, "friction coefficient");
+  check(rolling.friction, false, "rolling friction");
+  check(rolling.damping, false, "rolling damping");
+  tangential_ratio_ = 4.0 * tangential_.effective_shear / normal_.effective_young;
+}
+
 void ContactLaw::evaluate_rolling(const ContactKinematics& k, double dt, double fe, double kn,
                                   ContactHistory& hist, ContactForces& out) const {
   // 4. Rolling: elastic-plastic spring on the carried rolling angle, dashpot below the cap.

@@ -130,6 +130,10 @@ struct ContactForces {
 class ContactLaw {
  public:
   explicit ContactLaw(const Material& material);
+  /// A law from its sub-models' constants directly (a host code combining two materials, e.g.
+  /// YADE's Ip2): throws std::invalid_argument naming the first constant out of range.
+  ContactLaw(const HertzNormal& normal, const ViscousDamping& damping,
+             const MindlinTangential& tangential, const RollingResistance& rolling);
 
   /// Evaluate the law; `dt` is the step over which `kinematics.displacement` happened (0 to
   /// re-evaluate at the same instant without advancing the history or dissipating).

@@ -170,7 +170,10 @@ Curvature PolyEllipsoid::curvature_at(const Vec3& p) const {
 }
 
 Aabb PolyEllipsoid::aabb(const Vec3& origin, const Quat& orientation) const {
-  const Mat3 r = orientation.to_matrix();
+  return aabb(origin, orientation.to_matrix());
+}
+
+Aabb PolyEllipsoid::aabb(const Vec3& origin, const Mat3& r) const {
   Aabb box;
   for (int k = 0; k < 3; ++k) {
     // World axis e_k in the shape frame is row k of R.

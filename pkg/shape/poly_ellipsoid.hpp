@@ -93,6 +93,8 @@ class PolyEllipsoid {
   double bounding_radius() const { return max_axis_; }
   /// Exact world AABB for the pose (origin position, orientation shape -> world).
   Aabb aabb(const Vec3& origin, const Quat& orientation) const;
+  /// The same box for the orientation given as a rotation matrix (shape -> world).
+  Aabb aabb(const Vec3& origin, const Mat3& rotation) const;
 
  private:
   std::array<double, 6> a_;
