@@ -38,6 +38,7 @@ set(POLYELL_PY_SOURCES
   polyell/yade_bridge/frames.py
   polyell/yade_bridge/measure.py
   polyell/yade_bridge/native.py
+  polyell/yade_bridge/plugin.py
 )
 foreach(src IN LISTS POLYELL_PY_SOURCES)
   configure_file(${src} ${POLYELL_PY_BUILD_DIR}/${src} COPYONLY)

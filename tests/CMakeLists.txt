@@ -17,12 +17,39 @@ include(cpp/mc/tests.cmake)
 include(cpp/metrics/tests.cmake)
 
 if(POLYELL_BUILD_PYTHON)
+  # yade started by the tests loads the plugin of this build tree (pkg/yade/CMakeLists.txt).
+  set(_yade_env "")
+  if(POLYELL_YADE_BUILT)
+    set(_yade_env "YADE_PREFIX=${POLYELL_YADE_PREFIX}")
+  endif()
   # pytest exits 5 when it collects nothing: that is reported as skipped, not passed.
   add_test(NAME pytest
            COMMAND /usr/bin/python3 -m pytest -q -p no:cacheprovider ${CMAKE_CURRENT_SOURCE_DIR}/python)
   set_tests_properties(pytest PROPERTIES
-    ENVIRONMENT "PYTHONPATH=${POLYELL_PY_BUILD_DIR};POLYELL_SOURCE_DIR=${CMAKE_SOURCE_DIR}"
+    ENVIRONMENT "PYTHONPATH=${POLYELL_PY_BUILD_DIR};POLYELL_SOURCE_DIR=${CMAKE_SOURCE_DIR};${_yade_env}"
     SKIP_RETURN_CODE 5)
+
+  # The YADE plugin, headless in yade's own loop (tests/yade/plugin_*.py exit 1 on a failure).
+  find_program(POLYELL_YADE_EXECUTABLE yade)
+  if(POLYELL_YADE_BUILT AND POLYELL_YADE_EXECUTABLE)
+    set(_env "${_yade_env};PYTHONPATH=${POLYELL_PY_BUILD_DIR};OMP_NUM_THREADS=2")
+    foreach(name contacts dynamics)
+      add_test(NAME yade_plugin_${name}
+               COMMAND ${POLYELL_YADE_EXECUTABLE} -n -x ${CMAKE_CURRENT_SOURCE_DIR}/yade/plugin_${name}.py)
+      set_tests_properties(yade_plugin_${name} PROPERTIES ENVIRONMENT "${_env}" TIMEOUT 900)
+    endforeach()
+    add_test(NAME yade_plugin_guard
+             COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/yade/plugin_guard.py
+                     ${POLYELL_YADE_BUILD_PLUGIN_DIR} ${POLYELL_YADE_LIBDIR})
+    set_tests_properties(yade_plugin_guard PROPERTIES TIMEOUT 600)
+    find_program(POLYELL_XVFB_RUN xvfb-run)
+    if(POLYELL_YADE_GL AND POLYELL_XVFB_RUN)
+      add_test(NAME yade_plugin_snapshot
+               COMMAND ${POLYELL_XVFB_RUN} -a -s "-screen 0 1024x768x24" ${POLYELL_YADE_EXECUTABLE} -x
+                       ${CMAKE_CURRENT_SOURCE_DIR}/yade/plugin_snapshot.py ${CMAKE_BINARY_DIR}/plugin_shapes.png)
+      set_tests_properties(yade_plugin_snapshot PROPERTIES ENVIRONMENT "${_env}" TIMEOUT 300)
+    endif()
+  endif()
 endif()
 
 # The C++ tests again under AddressSanitizer + UndefinedBehaviorSanitizer, in a sub-build, so

@@ -8,6 +8,11 @@
     pe.packing(), pe.packing_fraction(), pe.coordination_number()   # on current O.bodies
     pe.native_deposition(semi_axes, seed=1)    # the same with YADE's own engines
 
+PolyEllipsoid bodies in YADE's own loop (the polyell YADE plugin):
+
+    b = pe.body(semi_axes, centroid, (w, x, y, z))   # a Body; pe.shape_pose(b) gives it back
+    O.engines = pe.engines(gravity=(0, 0, -9.81)); O.dt = pe.time_step()
+
 Bodies: one per particle (Sphere or Polyhedra hull; mass, inertia, FrictMat), walls as
 Box bodies; engines: one PyRunner driving polyell's C++ engine (see
 polyell.yade_bridge.driver for sub-steps, syncing and user edits).
@@ -16,12 +21,15 @@ from __future__ import annotations
 
 import numpy as np
 
+from polyell.yade_bridge.bodies import body, centroid_pose, shape_pose
 from polyell.yade_bridge.driver import Driver, attach, current, rebuild, run, sync
 from polyell.yade_bridge.measure import coordination, packing_fraction as _packing_fraction
+from polyell.yade_bridge.plugin import engines, require_plugin, time_step
 
-__all__ = ["Driver", "attach", "coordination_number", "current", "dem", "deposition",
-           "monte_carlo", "native_deposition", "packing", "packing_fraction", "reattach",
-           "rebuild", "run", "sync"]
+__all__ = ["Driver", "attach", "body", "centroid_pose", "coordination_number", "current", "dem",
+           "deposition", "engines", "monte_carlo", "native_deposition", "packing",
+           "packing_fraction", "reattach", "rebuild", "require_plugin", "run", "shape_pose", "sync",
+           "time_step"]
 
 
 def _api():

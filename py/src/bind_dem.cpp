@@ -110,6 +110,8 @@ pyb::dict contacts_dict(const DemScene& s) {
 }  // namespace
 
 void bind_dem(pyb::module_& m) {
+  // The time-step safety factor of the C++ default, for the YADE-loop helpers.
+  m.attr("DEFAULT_DT_SAFETY") = SceneOptions{}.dt_safety;
   pyb::class_<Material>(m, "Material", R"doc(
 Elastic-frictional material of a DEM scene (particles and walls alike), SI units.
 ``young`` defaults to 5 GPa: the mean overlap at rest under a 20 m bed of 1 m grains stays
@@ -212,7 +214,7 @@ shape -> world. ``dt = dt_safety * critical_dt`` (Rayleigh time of the smallest 
            }),
            pyb::arg("semi_axes"), pyb::arg("positions"), pyb::arg("orientations"),
            pyb::arg("material"), pyb::arg("container"),
-           pyb::arg("gravity") = pyb::make_tuple(0.0, 0.0, -9.81), pyb::arg("dt_safety") = 0.3,
+           pyb::arg("gravity") = pyb::make_tuple(0.0, 0.0, -9.81), pyb::arg("dt_safety") = SceneOptions{}.dt_safety,
            pyb::arg("verlet_margin") = pyb::none(), pyb::arg("threads") = 0,
            pyb::arg("on_unstable_dt") = "adapt", pyb::arg("energy_tolerance") = 0.5)
       .def(
@@ -380,7 +382,7 @@ shape -> world. ``dt = dt_safety * critical_dt`` (Rayleigh time of the smallest 
                                 col);
       },
       pyb::arg("semi_axes"), pyb::arg("material"), pyb::arg("container_width"), pyb::arg("seed"),
-      pyb::arg("gravity") = pyb::make_tuple(0.0, 0.0, -9.81), pyb::arg("dt_safety") = 0.3,
+      pyb::arg("gravity") = pyb::make_tuple(0.0, 0.0, -9.81), pyb::arg("dt_safety") = SceneOptions{}.dt_safety,
       pyb::arg("verlet_margin") = pyb::none(), pyb::arg("threads") = 0, pyb::arg("tries") = 8,
       pyb::arg("on_unstable_dt") = "adapt", pyb::arg("energy_tolerance") = 0.5,
       "DemScene of the particles at rest in a column above the floor of an open-top box "

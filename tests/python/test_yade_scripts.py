@@ -42,6 +42,7 @@ def yade(script, *args, timeout=60, gui=False):
     here = os.path.dirname(os.path.dirname(os.path.abspath(io.__file__)))  # the polyell package's parent
     env["PYTHONPATH"] = os.pathsep.join(p for p in (here, env.get("PYTHONPATH")) if p)
     env.setdefault("OMP_NUM_THREADS", "2")
+    # ctest sets YADE_PREFIX to the build tree's yade prefix, so yade loads the plugin just built.
     cmd = [YADE] + ([] if gui else ["-n"]) + ["-x", script, *map(str, args)]
     if gui:
         cmd = [shutil.which("xvfb-run"), "-a", "-s", "-screen 0 1024x768x24"] + cmd

@@ -1,19 +1,15 @@
 # SPDX-License-Identifier: MIT
 """O.bodies as the mirror of a polyell engine: one YADE body per particle, plus the walls.
 
-Frames. polyell's state is (centroid, q_shape) with q_shape: shape frame -> world. A YADE
-body's frame must be its principal (inertial) frame with the origin at the centroid, so
+Frames. polyell's state is (centroid, q_shape) with q_shape: shape frame -> world. Every particle
+is a PolyEllipsoid body (the polyell YADE plugin's Shape), whose frame is its principal frame
+with the origin at the centroid, so
 
     body.state.pos = centroid,    body.state.ori = q_shape (x) q_sb,
 
-where q_sb (body frame -> shape frame, constant per particle) is the principal-axes rotation
-of the shape times the small correction YADE's Polyhedra makes when it re-centres and
-re-orients a hull on its own principal axes (it always does; see Polyhedra.GetOri()).
-Spheres are mirrored as YADE Sphere bodies (q_sb = identity), everything else as a
-Polyhedra: the convex hull of support points of the poly-ellipsoid, shifted so that the
-hull's centroid is the particle's. The hull is for drawing (3D view, snapshots); the
-physics stays in polyell's engine, so mirror bodies are non-dynamic and no YADE engine but
-polyell's driver may move them.
+where q_sb = PolyEllipsoid.principalOri (body frame -> shape frame, constant per particle).
+The physics stays in polyell's engine, so mirror bodies are non-dynamic and no YADE engine but
+polyell's driver may move them (YADE's own loop with these bodies: polyell.yade.engines()).
 
 Mass = density x exact volume; inertia = density x exact principal moments, expressed on
 the body axes. The mapping (body ids, semi-axes, q_sb, walls) is stored as JSON in
@@ -26,13 +22,11 @@ import math
 
 import numpy as np
 
-from polyell.io import surface_mesh
 from polyell.yade_bridge import frames
 
-__all__ = ["Mirror", "TAG", "make_material"]
+__all__ = ["Mirror", "TAG", "body", "centroid_pose", "make_material", "shape_pose"]
 
 TAG = "polyell"
-_HULL_LAT, _HULL_LON = 8, 16
 
 
 def make_material(density: float, young: float, poisson: float, friction: float, label: str = ""):
@@ -49,11 +43,62 @@ def make_material(density: float, young: float, poisson: float, friction: float,
     return mat
 
 
-def _principal_quat(shape) -> np.ndarray:
-    p = np.asarray(shape.principal_axes, float)
-    if np.linalg.det(p) < 0:  # documented det = +1; guard anyway so q is a rotation
-        p[:, 2] *= -1
-    return frames.matrix_to_quat(p)
+def _finite(name, value, shape):
+    v = np.asarray(value, float)
+    if v.shape != shape or not np.all(np.isfinite(v)):
+        raise ValueError(f"{name} must be {len(v.ravel()) if v.ndim else 1} finite numbers of shape "
+                         f"{shape}, got {value!r}")
+    return v
+
+
+def body(semi_axes, center, orientation=(1.0, 0.0, 0.0, 0.0), material=None, fixed=False,
+         color=None):
+    """A YADE Body with a PolyEllipsoid shape (the polyell YADE plugin's class).
+
+    semi_axes: (x+, x-, y+, y-, z+, z-), m; center: the CENTROID, m (as in packing.csv);
+    orientation: unit quaternion (w, x, y, z), shape frame -> world; material: a YADE Material,
+    its label or id (None: the last one in O.materials, else yade.utils.defaultMaterial()).
+    Mass = density x volume, State.inertia = density x principal moments, State.ori = the
+    principal frame -> world, aspherical. fixed: all six DOFs blocked. ValueError names a bad
+    value."""
+    from yade import utils, wrapper  # noqa: PLC0415
+    from yade.minieigenHP import Vector6  # noqa: PLC0415
+
+    a = _finite("semi_axes", semi_axes, (6,))
+    c = _finite("center", center, (3,))
+    q = _finite("orientation", orientation, (4,))
+    nq = float(np.linalg.norm(q))
+    if not nq > 1e-12:
+        raise ValueError(f"orientation must be a non-zero quaternion (w, x, y, z), got {orientation!r}")
+    shape = wrapper.PolyEllipsoid(semiAxes=Vector6(*map(float, a)))  # ValueError names a bad axis
+    if color is not None:
+        shape.color = frames.to_vector3(color)
+    b = wrapper.Body()
+    b.shape = shape
+    utils._commonBodySetup(b, shape.volume, shape.principalInertia,
+                           -1 if material is None else material, pos=frames.to_vector3(c),
+                           fixed=fixed)
+    b.aspherical = True
+    q_p = frames.from_quaternions([shape.principalOri])[0]  # principal -> shape
+    b.state.ori = b.state.refOri = frames.to_quaternion(frames.quat_mul(q / nq, q_p))
+    return b
+
+
+def centroid_pose(b):
+    """(centroid (3,), q_shape (4,): shape frame -> world) of a PolyEllipsoid body: a
+    packing.csv row's pose."""
+    ori = frames.from_quaternions([b.state.ori])[0]
+    q_p = frames.from_quaternions([b.shape.principalOri])[0]
+    q = frames.quat_mul(ori, frames.quat_conj(q_p))
+    return frames.from_vectors([b.state.pos])[0], q / np.linalg.norm(q)
+
+
+def shape_pose(b):
+    """(origin (3,): where the octants meet, world; q_shape (4,): shape frame -> world) of a
+    PolyEllipsoid body."""
+    centroid, q = centroid_pose(b)
+    offset = frames.from_vectors([b.shape.centroid])[0]
+    return centroid - frames.quat_to_matrix(q) @ offset, q
 
 
 class Mirror:
@@ -100,32 +145,12 @@ class Mirror:
         self.write(positions, orientations, velocities, angular_velocities)
 
     def _body(self, shape, wrapper):
-        b = wrapper.Body()
-        b.material = self.material
-        moments = np.asarray(shape.principal_moments, float)
-        if str(shape.kind).endswith("Sphere"):
-            b.shape = wrapper.Sphere(radius=float(shape.semi_axes[0]), color=self.color)
-            q_sb = np.array([1.0, 0.0, 0.0, 0.0])
-            inertia = moments
-        else:
-            q_p = _principal_quat(shape)  # principal frame -> shape frame
-            verts, _ = surface_mesh(shape, _HULL_LAT, _HULL_LON)
-            local = (verts - np.asarray(shape.centroid)) @ frames.quat_to_matrix(q_p)  # principal frame
-            poly = wrapper.Polyhedra()
-            poly.v = [frames.to_vector3(v) for v in local]
-            shift = frames.from_vectors([poly.GetCentroid()])[0]
-            # Re-centre the hull on the true centroid; its own axes then define the body frame.
-            poly = wrapper.Polyhedra(color=self.color)
-            poly.v = [frames.to_vector3(v) for v in local - shift]
-            q_h = frames.from_quaternions([poly.GetOri()])[0]  # body (hull) frame -> principal
-            b.shape = poly
-            q_sb = frames.quat_mul(q_p, q_h)
-            r = frames.quat_to_matrix(q_h)
-            inertia = np.diag(r.T @ np.diag(moments) @ r)
-        b.state.mass = self.density * float(shape.volume)
-        b.state.inertia = frames.to_vector3(self.density * inertia)
-        b.aspherical = not str(shape.kind).endswith("Sphere")
+        """A PolyEllipsoid body of the particle (at the origin; write() places it) and q_sb."""
+        b = body(shape.semi_axes, (0.0, 0.0, 0.0), material=self.material, color=self.color)
         b.dynamic = False
+        q_sb = frames.from_quaternions([b.shape.principalOri])[0]  # body (principal) -> shape
+        b.state.mass = self.density * float(shape.volume)
+        b.state.inertia = frames.to_vector3(self.density * np.asarray(shape.principal_moments))
         return b, q_sb
 
     def add_container(self, lo, hi, thickness=None, open_top: bool = True) -> list[int]:
