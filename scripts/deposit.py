@@ -7,8 +7,11 @@
 
 --engine polyell (default): polyell's C++ DemScene (Hertz-Mindlin, exact poly-ellipsoid
 contacts) driven by one PyRunner, --substeps DEM steps per YADE iteration; O.bodies mirrors
-it. --engine yade: spheres as YADE Sphere bodies with Hertz-Mindlin, other shapes as YADE
-LevelSet bodies built from polyell's signed distance (slow: ~150x a sphere per step).
+it. --engine yade: YADE's own loop (collider, interaction loop, NewtonIntegrator) on
+PolyEllipsoid bodies with the polyell plugin's functors, every shape; --law polyell (the same
+Hertz-Mindlin as polyell's engine, stiffness following the local curvature) or yade (YADE's
+Ip2_FrictMat_FrictMat_MindlinPhys + Law2_ScGeom_MindlinPhys_Mindlin, stiffness fixed at
+first contact).
 Particles start at rest without overlap in a column (the same placement for both engines);
 the run stops at rest (max speed and unbalanced force below their limits) or at the step cap.
 Outputs go to --out DIR (see polyell.yade_bridge.cli). Exit status: 0 done, 1 error, 2 bad
@@ -26,12 +29,13 @@ SHAPE = "prolate"          # sphere | prolate | oblate | carrot | half-dome
 N = 500                    # particles (as mc_relax.py; ~40 s to rest on this machine)
 SEED = 1                   # assembly (sizes) and placement seed
 ENGINE = "polyell"         # polyell | yade
+LAW = "polyell"            # --engine yade: polyell | yade (YADE's Hertz-Mindlin)
 DENSITY = 2650.0           # kg/m^3
 YOUNG = 1e9                # Pa (softer than sand for speed: max overlap at rest ~1% of r for n=500)
 POISSON = 0.25             # -
 FRICTION = 0.5             # Coulomb coefficient (-)
 RESTITUTION = 0.5          # normal coefficient of restitution (-)
-LOCAL_DAMPING = 0.0        # Cundall local damping fraction (-); yade LevelSet route: 0.3 if unset
+LOCAL_DAMPING = 0.0        # Cundall local damping fraction (-)
 ROLLING_FRICTION = 0.0     # rolling resistance mu_r (-): torque cap mu_r R_r F_n; 0: off
 ROLLING_DAMPING = 0.3      # rolling dashpot, fraction of critical (-); only with mu_r > 0
 GRAVITY = 9.81             # m/s^2, along -z
@@ -58,7 +62,10 @@ def options(argv):
     p.add_argument("--seed", type=non_negative(int), default=SEED, help="random seed (assembly and placement)")
     p.add_argument("--out", default=OUT, metavar="DIR", help="output folder")
     p.add_argument("--engine", choices=("polyell", "yade"), default=ENGINE,
-                   help="polyell's DEM engine, or YADE's own (Sphere / LevelSet bodies)")
+                   help="polyell's DEM engine, or YADE's own loop on PolyEllipsoid bodies")
+    p.add_argument("--law", choices=("polyell", "yade"), default=LAW,
+                   help="--engine yade: polyell's Hertz-Mindlin (curvature followed) or YADE's "
+                        "(Ip2_FrictMat_FrictMat_MindlinPhys, stiffness fixed at first contact)")
     p.add_argument("--from", dest="from_dir", metavar="DIR", default=None,
                    help="start from DIR/packing.csv (e.g. an mc_relax.py output) instead of an "
                         "assembly; --shape/--n are then taken from the file")
@@ -74,7 +81,7 @@ def options(argv):
                    default=LOCAL_DAMPING, help="Cundall local damping fraction (-)")
     p.add_argument("--rolling-friction", type=non_negative(float), default=ROLLING_FRICTION,
                    help="rolling resistance coefficient mu_r (-): elastic-plastic rolling torque "
-                        "capped at mu_r R_r F_n (Ai et al. 2011, type C); 0: off (polyell engine)")
+                        "capped at mu_r R_r F_n (Ai et al. 2011, type C); 0: off (--law polyell)")
     p.add_argument("--rolling-damping", type=non_negative(float), default=ROLLING_DAMPING,
                    help="rolling dashpot as a fraction of critical (-), with --rolling-friction > 0")
     p.add_argument("--gravity", type=positive(float), default=GRAVITY, help="gravity along -z (m/s^2)")
@@ -90,8 +97,6 @@ def options(argv):
     p.add_argument("--sync-period", type=positive(int), default=SYNC_PERIOD,
                    help="YADE iterations between O.bodies updates")
     p.add_argument("--threads", type=non_negative(int), default=0, help="OpenMP threads (0: default)")
-    p.add_argument("--grid-cells", type=positive(int), default=4,
-                   help="yade engine: LevelSet grid cells across the smallest semi-axis")
     p.add_argument("--max-start-overlap", type=non_negative(float), default=MAX_START_OVERLAP,
                    help="--from: largest allowed start overlap / (R_i + R_j) (-)")
     p.add_argument("--checkpoint-every", type=non_negative(int), default=CHECKPOINT_EVERY,
@@ -106,8 +111,8 @@ def options(argv):
     args = p.parse_args(argv)
     if args.engine == "yade" and (args.resume or args.checkpoint_every):
         p.error("--resume and --checkpoint-every need --engine polyell")
-    if args.engine == "yade" and args.rolling_friction > 0:
-        p.error("--rolling-friction needs --engine polyell")
+    if args.engine == "yade" and args.law == "yade" and args.rolling_friction > 0:
+        p.error("--rolling-friction needs --law polyell (YADE's Mindlin has no such sub-model here)")
     if args.from_dir and args.resume:
         p.error("--from and --resume exclude each other")
     return parse_args_resuming(p, argv)
@@ -252,12 +257,10 @@ def main(argv):
                  "unbalanced_force": float(adapter.scene.unbalanced_force()),
                  "max_speed": float(adapter.scene.max_speed()), "syncs": drv.syncs}
     else:
-        if not np.allclose(a, a[:, :1]) and len(a) > 20 and not args.quiet:
-            print(f"[polyell] note: {len(a)} YADE LevelSet bodies cost ~150x spheres per step; "
-                  "expect minutes", flush=True)
         sc = native.deposition(a, pos, ori, container=container, gravity=gravity,
-                               local_damping=args.local_damping or None,
-                               grid_cells=args.grid_cells, max_speed=args.max_speed,
+                               local_damping=args.local_damping, law=args.law,
+                               rolling_friction=args.rolling_friction,
+                               rolling_damping=args.rolling_damping, max_speed=args.max_speed,
                                unbalanced_force=args.unbalanced_force,
                                max_iterations=args.max_steps, quiet=args.quiet, **material)
         cli.install_signal_handlers()
@@ -267,9 +270,7 @@ def main(argv):
         pos, ori, vel, ang = sc.state()
         contacts = sc.contacts()
         steps = int(O.iter)
-        extra = {"dt": float(O.dt), "level_set": not sc.spheres,
-                 "law": "Law2_ScGeom_MindlinPhys_Mindlin" if sc.spheres
-                 else "Law2_ScGeom_FrictPhys_CundallStrack"}
+        extra = {"dt": float(O.dt), "bodies": "PolyEllipsoid", "law": sc.law}
     if cli.install_signal_handlers.received:
         reason = "interrupted"
 

@@ -133,22 +133,33 @@ def _check_deposit(out, n):
 
 
 def test_deposit_yade_engine_spheres(tmp_path):
-    proc = yade(os.path.join(SCRIPTS, "deposit.py"), "--engine", "yade", "--shape", "sphere",
-                "--n", 8, "--seed", 3, "--out", tmp_path, "--quiet")
+    # Eight spheres spread over the floor roll on (no rolling resistance): YADE's Mindlin, whose
+    # tangential dashpot (es) damps the rocking, brings them to rest.
+    proc = yade(os.path.join(SCRIPTS, "deposit.py"), "--engine", "yade", "--law", "yade",
+                "--shape", "sphere", "--n", 8, "--seed", 3, "--out", tmp_path, "--quiet")
     _ok(proc)
     summary, p = _check_deposit(tmp_path, 8)
     assert summary["stop_reason"] == "rest"
     assert np.all(np.linalg.norm(p.velocities, axis=1) < 0.1)
     assert summary["engine_details"]["law"] == "Law2_ScGeom_MindlinPhys_Mindlin"
+    assert summary["engine_details"]["bodies"] == "PolyEllipsoid"
 
 
-def test_deposit_yade_engine_level_set(tmp_path):
-    proc = yade(os.path.join(SCRIPTS, "deposit.py"), "--engine", "yade", "--shape", "oblate",
-                "--n", 2, "--seed", 3, "--out", tmp_path, "--max-steps", 3000, "--no-vtk",
-                "--quiet")
+# Grains rock and roll for long without rolling resistance (as in polyell's engine):
+# prolates with polyell's law and mu_r = 0.1 in YADE's loop; carrots with YADE's Mindlin.
+@pytest.mark.parametrize("shape,law,extra", [("prolate", "polyell", ("--rolling-friction", 0.1)),
+                                             ("carrot", "yade", ())])
+def test_deposit_yade_engine_poly_ellipsoids(tmp_path, shape, law, extra):
+    proc = yade(os.path.join(SCRIPTS, "deposit.py"), "--engine", "yade", "--shape", shape,
+                "--law", law, "--n", 12, "--seed", 3, "--out", tmp_path, "--no-vtk", "--quiet",
+                *extra, timeout=120)
     _ok(proc)
-    summary, _ = _check_deposit(tmp_path, 2)
-    assert summary["engine_details"]["level_set"]
+    summary, _ = _check_deposit(tmp_path, 12)
+    assert summary["stop_reason"] == "rest"
+    expected = {"polyell": "Law2_ScGeom_PolyellMindlinPhys_Mindlin", "yade": "Law2_ScGeom_MindlinPhys_Mindlin"}
+    assert summary["engine_details"]["law"] == expected[law]
+    c = io.read_contacts(tmp_path / "contacts.csv")  # at rest on something, not in flight
+    assert set(c["i"]) | set(c["j"][c["j"] >= 0]) == set(range(12))
 
 
 @needs_dem
@@ -172,8 +183,8 @@ def test_deposit_polyell_engine_with_rolling_friction(tmp_path):
 def test_deposit_from_mc_packing(mc_dir, tmp_path):
     engine = "polyell" if _has_dem() else "yade"
     args = ["--from", mc_dir, "--out", tmp_path, "--engine", engine, "--no-vtk", "--quiet"]
-    # Cap the run (level sets are slow); the check is the hand-over, not the rest state.
-    args += ["--max-steps", 2000 if engine == "yade" else 20000]
+    # Capped: the check is the hand-over, not the rest state.
+    args += ["--max-steps", 20000]
     _ok(yade(os.path.join(SCRIPTS, "deposit.py"), *args))
     summary, p = _check_deposit(tmp_path, 14)
     assert summary["start"].startswith("from ") and summary["shape"] == "prolate"
@@ -201,7 +212,8 @@ BAD = [
     (["--rolling-friction", "-0.1"], "'-0.1'"),
     (["--rolling-friction", "nan"], "'nan'"),
     (["--rolling-damping", "-1"], "'-1'"),
-    (["--engine", "yade", "--rolling-friction", "0.1"], "--rolling-friction"),
+    (["--engine", "yade", "--law", "yade", "--rolling-friction", "0.1"], "--rolling-friction"),
+    (["--engine", "yade", "--law", "hooke"], "'hooke'"),
 ]
 
 

@@ -9,6 +9,7 @@
 - a prolate released at 45 degrees onto a floor ends lying flat;
 - a mixed pile (YADE Spheres and PolyEllipsoid prolates and carrots) poured into a box of
   Walls comes to rest inside it, with small overlaps and a balanced energy;
+- the same prolate in polyell's DemScene and in YADE's loop agrees to the discretisation error;
 - O.save / O.load mid-run: the loaded scene holds the PolyEllipsoid bodies, geometries (warm
   starts) and contact springs, and goes on as the original run does.
 """
@@ -79,6 +80,35 @@ long_axis = polyell.io.quat_to_matrix(qs)[:, 0]
 angle = math.degrees(math.asin(min(1.0, abs(long_axis[2]))))
 t.check(angle < 0.5, f"tilted prolate ends lying flat: long axis {angle:.3f} deg from horizontal")
 t.close(p.state.pos[2], b - t.hertz_overlap(p.state.mass * t.G, a), 1e-3, "lying prolate: height b - Hertz overlap")
+
+# ---------------------------------------------------------------------- the same as polyell's engine
+# A tilted prolate bouncing on the floor, in polyell's DemScene and in YADE's loop from the same
+# state and step: free flight is bitwise the same, and after the bounces the two differ only by
+# the integrators' discretisation, which shrinks with dt.
+from polyell.yade_bridge import native  # noqa: E402
+
+a1 = np.array([[0.9, 0.5, 0.4, 0.4, 0.3, 0.3]])
+q1 = np.array([[0.9, 0.2, 0.35, 0.1]]) / np.linalg.norm([0.9, 0.2, 0.35, 0.1])
+x1 = np.array([[0.0, 0.0, 1.2]])
+lo1, hi1 = np.array([-3.0, -3.0, 0.0]), np.array([3.0, 3.0, 5.0])
+gaps = []
+for safety in (0.3, 0.075):
+    O = t.reset()
+    s = polyell.DemScene(a1, x1, q1, polyell.Material(young=1e9), polyell.Container(lo1, hi1),
+                         threads=1, dt_safety=safety)
+    sc = native.deposition(a1, x1, q1, container=(lo1, hi1), young=1e9, max_iterations=10 ** 9,
+                           check_period=10 ** 8, quiet=True)
+    O.dt = s.dt
+    # polyell's leap-frog starts with v(-dt/2) = -g dt/2 (v(0) = 0), YADE's with v(-dt/2) = 0.
+    O.bodies[int(sc.body_ids[0])].state.vel = (0, 0, t.G * s.dt / 2)
+    steps = int(0.9 / s.dt)
+    s.step(steps)
+    O.run(steps, True)
+    pos, ori, _, _ = sc.state()
+    gaps.append(float(np.abs(pos - np.asarray(s.positions)).max()))
+t.check(gaps[1] < 1e-4 and gaps[0] / gaps[1] > 3,
+        f"tilted prolate: YADE loop vs polyell's engine after two bounces {gaps[0]:.2g} m (dt), "
+        f"{gaps[1]:.2g} m (dt / 4)")
 
 # ---------------------------------------------------------------------- mixed pile
 O = t.reset()

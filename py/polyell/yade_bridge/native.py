@@ -1,18 +1,24 @@
 # SPDX-License-Identifier: MIT
-"""The YADE-native peer route: the same particles deposited with YADE's own engines.
+"""Deposition in YADE's own engine loop: the same particles, YADE's collider, interaction loop
+and integrator.
 
-Spheres: YADE Sphere bodies, Ip2_FrictMat_FrictMat_MindlinPhys (en = es = restitution) +
-Law2_ScGeom_MindlinPhys_Mindlin (Hertz-Mindlin, as polyell's law).
-Other shapes: LevelSet bodies whose distance field is polyell's exact signed distance sampled
-on a regular grid in the principal frame (centroid at the origin, as YADE requires);
-Ig2_LevelSet_LevelSet_ScGeom + Ig2_Box_LevelSet_ScGeom with Ip2_FrictMat_FrictMat_FrictPhys +
-Law2_ScGeom_FrictPhys_CundallStrack (YADE's level-set contacts give no curvature radii for
-Hertz), energy dissipated by NewtonIntegrator's local damping.
-Walls: the open-top container as fixed YADE Box bodies. Rest: utils.unbalancedForce() below
-``unbalanced_force`` and the largest speed below ``max_speed``.
+representation="polyell" (the default, every shape): PolyEllipsoid bodies (polyell's YADE
+plugin) with Bo1_PolyEllipsoid_Aabb, the Ig2_*_PolyEllipsoid_ScGeom functors and, by ``law``,
+polyell's Hertz-Mindlin (Ip2_FrictMat_FrictMat_PolyellMindlinPhys +
+Law2_ScGeom_PolyellMindlinPhys_Mindlin: the law of polyell's own engine, stiffness following the
+local curvature) or YADE's (Ip2_FrictMat_FrictMat_MindlinPhys with en = es = restitution +
+Law2_ScGeom_MindlinPhys_Mindlin): polyell.yade.engines().
+Benchmark peers only (bench/peers): representation="yade-sphere", YADE Sphere bodies with YADE's
+Hertz-Mindlin (spheres only), and "level-set", LevelSet bodies whose distance field is polyell's
+exact signed distance sampled on a grid in the principal frame (Ig2_LevelSet_LevelSet_ScGeom,
+Law2_ScGeom_FrictPhys_CundallStrack: YADE's level sets give no curvature radii for Hertz, energy
+dissipated by NewtonIntegrator's local damping).
+Walls: the open-top container as YADE Wall bodies (Box bodies for level sets). Rest:
+utils.unbalancedForce() below ``unbalanced_force`` and the largest speed below ``max_speed``.
 
-The body frame of a LevelSet body is the shape's principal frame, so q_shape = ori (x) q_p^-1;
-for spheres q_shape = ori.
+Body frames: a PolyEllipsoid or LevelSet body's frame is the shape's principal frame, so
+q_shape = ori (x) q_p^-1 (q_p = PolyEllipsoid.principalOri: principal -> shape frame); for
+Sphere bodies q_shape = ori.
 """
 from __future__ import annotations
 
@@ -24,7 +30,9 @@ import numpy as np
 
 from polyell.yade_bridge import frames
 
-__all__ = ["NativeScene", "deposition"]
+__all__ = ["NativeScene", "REPRESENTATIONS", "deposition"]
+
+REPRESENTATIONS = ("polyell", "yade-sphere", "level-set")
 
 
 class NativeScene:
@@ -42,6 +50,8 @@ class NativeScene:
         self.unbalanced_force = unbalanced_force
         self.max_iterations = int(max_iterations)
         self.quiet = quiet
+        self.representation = "polyell"
+        self.law = ""
         self.stop_reason = None
         self.wall_seconds = 0.0
         self._t0 = None
@@ -154,22 +164,28 @@ def _level_set_body(shape, wrapper, utils, material, spacing, nodes):
 
 def deposition(semi_axes, positions, orientations, *, container, density=2650.0, young=1e9,
                poisson=0.25, friction=0.5, restitution=0.5, local_damping=None,
-               gravity=(0.0, 0.0, -9.81), dt_safety=0.3, grid_cells=None, surface_nodes=None,
+               gravity=(0.0, 0.0, -9.81), dt_safety=None, representation="polyell", law="polyell",
+               rolling_friction=0.0, rolling_damping=None, grid_cells=None, surface_nodes=None,
                max_speed=None, unbalanced_force=1e-2, max_iterations=2_000_000,
                check_period=200, quiet=False) -> NativeScene:
-    """Build the YADE-native scene of the particles (positions: CENTROIDS) in the open-top box
-    container = (lo, hi); O.engines is set, O.run() deposits. Returns the NativeScene.
+    """Build the YADE-loop scene of the particles (positions: CENTROIDS) in the open-top box
+    container = (lo, hi); O.engines and O.dt are set, O.run() deposits. Returns the NativeScene.
 
-    grid_cells: level-set grid cells across the smallest semi-axis (default 4);
-    surface_nodes: LevelSet.nSurfNodes (default 102); local_damping: NewtonIntegrator damping
-    (default 0 for spheres, whose Mindlin law damps through en/es, 0.3 for level sets).
+    representation, law: see the module docstring. dt_safety: O.dt = dt_safety x polyell's
+    critical step (polyell.yade.time_step(); default polyell's DemScene value). local_damping:
+    NewtonIntegrator damping (default 0; 0.3 for level sets, whose law has no dashpot).
+    grid_cells (level sets): grid cells across the smallest semi-axis (default 4);
+    surface_nodes: LevelSet.nSurfNodes (default 102).
     """
     global _current
     from polyell import PolyEllipsoid  # noqa: PLC0415
     from yade import utils, wrapper  # noqa: PLC0415
 
-    from polyell.yade_bridge.bodies import Mirror, make_material  # noqa: PLC0415
+    from polyell.yade_bridge.bodies import Mirror, body, make_material  # noqa: PLC0415
+    from polyell.yade_bridge.plugin import engines, time_step  # noqa: PLC0415
 
+    if representation not in REPRESENTATIONS:
+        raise ValueError(f"representation must be one of {REPRESENTATIONS}, got {representation!r}")
     O = wrapper.Omega()
     a = np.asarray(semi_axes, float).reshape(-1, 6)
     n = len(a)
@@ -177,16 +193,20 @@ def deposition(semi_axes, positions, orientations, *, container, density=2650.0,
     q = np.asarray(orientations, float).reshape(n, 4)
     shapes = [PolyEllipsoid(row) for row in a]
     spheres = all(str(s.kind).endswith("Sphere") for s in shapes)
+    if representation == "yade-sphere" and not spheres:
+        raise ValueError("representation='yade-sphere' needs spheres (equal semi-axes)")
     mat = make_material(density=density, young=young, poisson=poisson, friction=friction,
                         label="polyell_native")
     bodies, body_to_shape = [], []
-    for s in shapes:
-        if spheres:
-            b = utils.sphere((0, 0, 0), radius=float(s.semi_axes[0]), material=mat)
+    for k, s in enumerate(shapes):
+        if representation == "polyell":
+            b = body(a[k], x[k], q[k], material=mat)
+            body_to_shape.append(frames.from_quaternions([b.shape.principalOri])[0])
+        elif representation == "yade-sphere":
+            b = utils.sphere(frames.to_vector3(x[k]), radius=float(s.semi_axes[0]), material=mat)
             body_to_shape.append([1.0, 0.0, 0.0, 0.0])
         else:
-            cells = grid_cells or 4
-            spacing = float(np.min(s.semi_axes)) / cells
+            spacing = float(np.min(s.semi_axes)) / (grid_cells or 4)
             b, q_p = _level_set_body(s, wrapper, utils, mat, spacing, surface_nodes or 102)
             body_to_shape.append(q_p)
         bodies.append(b)
@@ -197,44 +217,51 @@ def deposition(semi_axes, positions, orientations, *, container, density=2650.0,
         st = O.bodies[i].state
         st.pos = st.refPos = frames.to_vector3(x[k])
         st.ori = st.refOri = frames.to_quaternion(ori_b[k] / np.linalg.norm(ori_b[k]))
-    # Walls: reuse the mirror's container boxes (same geometry as polyell's route).
-    walls = Mirror(np.zeros((0, 6)), density, mat)
     lo, hi = (np.asarray(v, float) for v in container)
-    wall_ids = walls.add_container(lo, hi)
+    damping = (0.3 if representation == "level-set" else 0.0) if local_damping is None else local_damping
+    g = tuple(float(v) for v in gravity)
+    if representation == "level-set":
+        walls = Mirror(np.zeros((0, 6)), density, mat)  # Box walls: LevelSet has no Wall functor
+        wall_ids = walls.add_container(lo, hi)
+        # Linear spring kn ~ E r: dt_crit ~ sqrt(m / kn) ~ r sqrt(rho / E) for the smallest r.
+        dt = (0.3 if dt_safety is None else dt_safety) * float(np.min(a)) * math.sqrt(density / young)
+        loop = [wrapper.ForceResetter(),
+                wrapper.InsertionSortCollider([wrapper.Bo1_LevelSet_Aabb(), wrapper.Bo1_Box_Aabb()],
+                                              verletDist=0.05 * float(np.min(a))),
+                wrapper.InteractionLoop([wrapper.Ig2_LevelSet_LevelSet_ScGeom(),
+                                         wrapper.Ig2_Box_LevelSet_ScGeom()],
+                                        [wrapper.Ip2_FrictMat_FrictMat_FrictPhys()],
+                                        [wrapper.Law2_ScGeom_FrictPhys_CundallStrack()]),
+                wrapper.NewtonIntegrator(gravity=g, damping=damping)]
+        law_name = "Law2_ScGeom_FrictPhys_CundallStrack"
+    else:
+        # Floor and four sides facing the inside; the top stays open.
+        walls = [utils.wall(lo[2], axis=2, sense=1, material=mat),
+                 utils.wall(lo[0], axis=0, sense=1, material=mat),
+                 utils.wall(hi[0], axis=0, sense=-1, material=mat),
+                 utils.wall(lo[1], axis=1, sense=1, material=mat),
+                 utils.wall(hi[1], axis=1, sense=-1, material=mat)]
+        wall_ids = list(O.bodies.append(walls))
+        loop = engines(gravity=g, damping=damping, law="yade" if representation == "yade-sphere" else law,
+                       restitution=restitution, rolling_friction=rolling_friction or None,
+                       rolling_damping=rolling_damping)
+        dt = time_step(dt_safety)
+        law_name = type(loop[2].lawDispatcher.functors[0]).__name__
     for w in wall_ids:
         O.bodies[w].shape.wire = True
-    if spheres:
-        bound = [wrapper.Bo1_Sphere_Aabb(), wrapper.Bo1_Box_Aabb()]
-        geom = [wrapper.Ig2_Sphere_Sphere_ScGeom(), wrapper.Ig2_Box_Sphere_ScGeom()]
-        phys = [wrapper.Ip2_FrictMat_FrictMat_MindlinPhys(en=restitution, es=restitution)]
-        law = [wrapper.Law2_ScGeom_MindlinPhys_Mindlin()]
-        damping = 0.0 if local_damping is None else local_damping
-        dt = dt_safety * utils.PWaveTimeStep()
-    else:
-        bound = [wrapper.Bo1_LevelSet_Aabb(), wrapper.Bo1_Box_Aabb()]
-        geom = [wrapper.Ig2_LevelSet_LevelSet_ScGeom(), wrapper.Ig2_Box_LevelSet_ScGeom()]
-        phys = [wrapper.Ip2_FrictMat_FrictMat_FrictPhys()]
-        law = [wrapper.Law2_ScGeom_FrictPhys_CundallStrack()]
-        damping = 0.3 if local_damping is None else local_damping
-        # Linear spring kn ~ E r: dt_crit ~ sqrt(m / kn) ~ r sqrt(rho / E) for the smallest r.
-        r_min = float(np.min(a))
-        dt = dt_safety * r_min * math.sqrt(density / young)
-    O.engines = [
-        wrapper.ForceResetter(),
-        wrapper.InsertionSortCollider(bound, verletDist=0.05 * float(np.min(a))),
-        wrapper.InteractionLoop(geom, phys, law),
-        wrapper.NewtonIntegrator(gravity=gravity, damping=damping),
+    O.engines = loop + [
         wrapper.PyRunner(command="import polyell.yade_bridge.native as _pn; _pn.check()",
-                         iterPeriod=int(check_period), label="polyell_rest"),
-    ]
+                         iterPeriod=int(check_period), label="polyell_rest")]
     O.dt = dt
     d_mean = 2.0 * float(np.mean([s.equivalent_radius for s in shapes]))
     vmax = 1e-2 * math.sqrt(9.81 * d_mean) if max_speed is None else max_speed
     _current = NativeScene(a, ids, body_to_shape, wall_ids, (lo.tolist(), hi.tolist()), spheres,
                            vmax, unbalanced_force, max_iterations, quiet)
+    _current.representation, _current.law = representation, law_name
     O.tags[TAG] = json.dumps({"semi_axes": a.tolist(), "body_ids": list(map(int, ids)),
                               "body_to_shape": body_to_shape.tolist(), "wall_ids": wall_ids,
                               "container": _current.container, "spheres": spheres,
                               "max_speed": vmax, "unbalanced_force": unbalanced_force,
-                              "max_iterations": int(max_iterations)})
+                              "max_iterations": int(max_iterations),
+                              "representation": representation, "law": law_name})
     return _current
