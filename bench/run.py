@@ -25,6 +25,9 @@ the run goes on):
             r = 0.2 m)
   rolling   rolling resistance mu_r = 0, 0.05, 0.1 on the shapes section's deposits: steps and
             seconds to rest (or the step cap), packing fraction
+  yade_loop the YADE plugin in YADE's own loop: deposits from polyell's start to rest (polyell's
+            engine vs YADE's loop, packing fractions), the cost in the settled bed against YADE's
+            own spheres, and a rocking prolate (stiffness of YADE's Mindlin vs polyell's law)
 Outputs: OUT/results.json, OUT/*.png, OUT/summary.md. Default run: about 20 minutes.
 """
 from __future__ import annotations
@@ -600,6 +603,133 @@ def section_yade_shapes(ctx):
 SECTIONS["yade_shapes"] = section_yade_shapes
 
 
+def _yade_loop_payload(semi, x, q, lo, hi, mat, dt, **extra):
+    return dict(semi_axes=semi, positions=x, orientations=q, lo=lo, hi=hi, density=mat.density,
+                young=mat.young, poisson=mat.poisson, friction=mat.friction,
+                restitution=mat.restitution, max_speed=rest_speed(semi), unbalanced_force=1e-2,
+                check_every=200, dt=dt, **extra)
+
+
+def _interior_phi_or_none(arrays, lo, hi):
+    """interior_phi, or None for a bed too shallow to have an interior (small --quick runs)."""
+    try:
+        return interior_phi(arrays, lo, hi)
+    except ValueError:
+        return None
+
+
+def _yade_loop_row(y, semi, lo, hi, **labels):
+    x, q = np.asarray(y.pop("positions")), np.asarray(y.pop("orientations"))
+    y.update(labels)
+    y["packing_fraction"] = _interior_phi_or_none((semi, x, q), lo, hi)
+    return y
+
+
+def section_yade_loop(ctx):
+    """polyell's YADE plugin in YADE's own loop (issue 14), each shape's n-particle assembly:
+    (a) the deposit from polyell's column start to rest (same container, material, first time
+    step, rest test and step cap; the bodies get polyell's leap-frog start) in polyell's engine
+    and in YADE's loop with polyell's law (and YADE's Mindlin for prolates): steps, us per
+    particle-step, interior packing fraction; (b) the cost in the settled bed: a fixed number of
+    steps from polyell's rest state in polyell's engine, in YADE's loop (PolyEllipsoid bodies),
+    and for spheres with YADE's own Sphere bodies and Hertz-Mindlin, the reference unit.
+    Everything on one thread. Then a rocking prolate: the normal stiffness of each law against
+    Hertz with the local curvature (bench/peers/yade_rolling.py)."""
+    if not yade_available():
+        raise RuntimeError("yade is not installed")
+    rows = []
+    n, mat, steps = ctx.n_shapes, _core.Material(), ctx.bed_steps
+    with tempfile.TemporaryDirectory() as tmp:
+        for shape in SHAPES:
+            semi = polyell.assembly(shape, n, seed=ctx.seed)
+            width = container_width(semi)
+            start = _core.deposition_scene(semi, mat, width, ctx.seed, threads=1)
+            x0, q0, dt0 = start.positions.copy(), start.orientations.copy(), float(start.dt)
+            if (shape, n) in DEPOSITS:
+                scene, reason, wall = DEPOSITS[(shape, n)]
+            else:
+                scene, _, reason, wall = deposit(semi, ctx.seed, mat, width, threads=1, max_steps=ctx.dem_cap)
+                DEPOSITS[(shape, n)] = (scene, reason, wall)
+            lo, hi = container_bounds(scene)
+            rows.append({"part": "deposit", "engine": "polyell", "shape": shape, "n": n,
+                         "steps": scene.iteration, "wall_seconds": wall, "stop_reason": reason,
+                         "us_per_particle_step": 1e6 * wall / (scene.iteration * n), "dt": dt0,
+                         "packing_fraction": _interior_phi_or_none((semi, scene.positions, scene.orientations), lo, hi)})
+            laws = ("polyell", "yade") if shape == "prolate" else ("polyell",)
+            for law in laws:
+                try:
+                    y = run_yade_peer(_yade_loop_payload(semi, x0, q0, lo, hi, mat, dt0, max_steps=ctx.dem_cap,
+                                                         representation="polyell", law=law, start_kick=1),
+                                      tmp, timeout=ctx.peer_timeout)
+                    rows.append(_yade_loop_row(y, semi, lo, hi, part="deposit", engine=f"yade loop, {law} law",
+                                               shape=shape))
+                except Exception as e:  # noqa: BLE001
+                    rows.append({"part": "deposit", "engine": f"yade loop, {law} law", "shape": shape,
+                                 "error": str(e)[-800:]})
+            # (b) the settled bed
+            bx, bq = scene.positions.copy(), scene.orientations.copy()
+            bed = _core.DemScene(semi, bx, bq, mat, scene.container, threads=1)
+            bed.step(5)
+            _, wall = timed(bed.step, steps)
+            rows.append({"part": "bed", "engine": "polyell", "shape": shape, "n": n, "steps": steps,
+                         "us_per_particle_step": 1e6 * wall / (steps * n),
+                         "contacts_per_particle": len(bed.contacts()["i"]) / n})
+            kinds = [("yade loop, PolyEllipsoid", "polyell")] + (
+                [("yade Sphere, Hertz-Mindlin", "yade-sphere")] if shape == "sphere" else [])
+            for engine, representation in kinds:
+                try:
+                    y = run_yade_peer(_yade_loop_payload(semi, bx, bq, lo, hi, mat, float(bed.dt), max_steps=steps,
+                                                         fixed_steps=steps, representation=representation),
+                                      tmp, timeout=ctx.peer_timeout)
+                    rows.append(_yade_loop_row(y, semi, lo, hi, part="bed", engine=engine, shape=shape))
+                except Exception as e:  # noqa: BLE001
+                    rows.append({"part": "bed", "engine": engine, "shape": shape, "error": str(e)[-800:]})
+        unit = next((r["us_per_particle_step"] for r in rows if r.get("engine") == "yade Sphere, Hertz-Mindlin"
+                     and "us_per_particle_step" in r), None)
+        for r in rows:
+            if r.get("part") == "bed" and unit and "us_per_particle_step" in r:
+                r["relative_to_yade_spheres"] = r["us_per_particle_step"] / unit
+        dst = os.path.join(tmp, "rolling.json")
+        proc = subprocess.run(["yade", "-n", "-j", "1", "-x", os.path.join(HERE, "peers", "yade_rolling.py"), dst],
+                              capture_output=True, text=True, timeout=ctx.peer_timeout, cwd=tmp,
+                              env=dict(os.environ, OMP_NUM_THREADS="1"))
+        if os.path.exists(dst):
+            with open(dst) as f:
+                rows += [dict(part="rocking prolate", **r) for r in json.load(f)["rows"]]
+        else:
+            rows.append({"part": "rocking prolate", "error": (proc.stdout + proc.stderr)[-800:]})
+    return rows
+
+
+SECTIONS["yade_loop"] = section_yade_loop
+
+
+def _summary_yade_loop(results):
+    rows = results.get("yade_loop", {}).get("rows", [])
+    if not rows:
+        return ""
+    lines = ["## yade_loop: deposits from the same start (polyell's engine vs YADE's loop)", "",
+             "| shape | engine | steps | stop | µs/particle-step | φ (interior) |", "|---|---|---|---|---|---|"]
+    for r in rows:
+        if r.get("part") == "deposit":
+            phi = r.get("packing_fraction")
+            lines.append(f"| {r['shape']} | {r['engine']} | {r.get('steps', '')} | {r.get('stop_reason', r.get('error', ''))} | "
+                         f"{_fmt(r.get('us_per_particle_step'))} | {_fmt(phi[0]) if phi else ''} |")
+    lines += ["", "## yade_loop: cost in the settled bed", "",
+              "| shape | engine | µs/particle-step | × YADE spheres | contacts/particle |", "|---|---|---|---|---|"]
+    for r in rows:
+        if r.get("part") == "bed":
+            lines.append(f"| {r['shape']} | {r['engine']} | {_fmt(r.get('us_per_particle_step'))} | "
+                         f"{_fmt(r.get('relative_to_yade_spheres'))} | {_fmt(r.get('contacts_per_particle'))} |")
+    lines += ["", "## yade_loop: rocking prolate, |k_n / k_Hertz(local R) - 1|", "",
+              "| law | max | mean | tilt ° | R range (m) |", "|---|---|---|---|---|"]
+    for r in rows:
+        if r.get("part") == "rocking prolate" and "law" in r:
+            lines.append(f"| {r['law']} | {_fmt(r['max_stiffness_error'])} | {_fmt(r['mean_stiffness_error'])} | "
+                         f"{_fmt(r['max_tilt_deg'])} | {_fmt(r['radius_min'])}–{_fmt(r['radius_max'])} |")
+    return "\n".join(lines) + "\n"
+
+
 def _yade_shapes_points(rows):
     """{method: [(us per particle-step, mean depth error / R (misses as 0), label)]}: the
     accuracy rows joined with the cost rows of the same method and resolution."""
@@ -676,8 +806,9 @@ def plots(results, out):  # noqa: F811  (adds the yade_shapes plot)
     _plot_yade_shapes(results, out)
 
 
-def summary(results):  # noqa: F811  (adds the yade_shapes tables)
-    return _summary_without_yade_shapes(results) + "\n" + _summary_yade_shapes(results)
+def summary(results):  # noqa: F811  (adds the yade_shapes and yade_loop tables)
+    return (_summary_without_yade_shapes(results) + "\n" + _summary_yade_shapes(results) + "\n"
+            + _summary_yade_loop(results))
 
 
 class Context:
@@ -697,6 +828,7 @@ class Context:
         self.scaling_sizes = [1000, 10_000] if quick else ([1000, 10_000, 100_000] if full else [1000, 10_000, 30_000])
         self.scaling_steps = 50 if quick else 200
         self.peer_timeout = 600 if quick else 3600
+        self.bed_steps = 200 if quick else 1000
 
 
 def main(argv=None):

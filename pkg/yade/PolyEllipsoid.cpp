@@ -4,6 +4,9 @@
 #include <core/Scene.hpp>
 
 #include <algorithm>
+#include <atomic>
+#include <mutex>
+#include <vector>
 #include <cmath>
 #include <limits>
 #include <stdexcept>
@@ -56,6 +59,70 @@ Mat3 PolyEllipsoid::shapeRotation(const Quaternionr& ori) const { return toPolye
 
 Vec3 PolyEllipsoid::octantOrigin(const Vector3r& pos, const Mat3& rot) const { return toPolyell(pos) - rot * core.centroid(); }
 
+void PolyEllipsoid::pose(const State& st, PolyEllipsoidPose& out) const
+{
+	out.pos    = st.pos;
+	out.ori    = st.ori;
+	out.rot    = toPolyell(Quaternionr(st.ori * principalOri.conjugate())).to_matrix();
+	out.origin = octantOrigin(st.pos, out.rot);
+}
+
+namespace {
+
+	// The poses of a scene's PolyEllipsoid bodies at one step, shared by the geometry functors
+	// (one table: a step runs one interaction loop at a time). Refreshed by the first functor
+	// call of a step, under the mutex, for every body; the same pass asks the collider for a new
+	// sort when a body has turned beyond its box's allowance (isolated bodies included). Lookups
+	// check that the entry was made from the State they are given, so a stale or missing entry
+	// is never used.
+	class PoseTable {
+	public:
+		const PolyEllipsoidPose* find(Scene* scene, Body::id_t id, const State& st)
+		{
+			if (iter.load(std::memory_order_acquire) != scene->iter || owner.load(std::memory_order_acquire) != scene) refresh(scene);
+			if (id < 0 || size_t(id) >= poses.size() || !valid[id]) return nullptr;
+			const PolyEllipsoidPose& p = poses[id];
+			return p.pos == st.pos && p.ori.coeffs() == st.ori.coeffs() ? &p : nullptr;
+		}
+
+	private:
+		void refresh(Scene* scene)
+		{
+			std::lock_guard<std::mutex> lock(mutex);
+			if (iter.load(std::memory_order_relaxed) == scene->iter && owner.load(std::memory_order_relaxed) == scene) return;
+			const size_t n = scene->bodies->size();
+			poses.resize(n);
+			valid.assign(n, 0);
+			bool turned = false;
+			for (const auto& b : *scene->bodies) {
+				if (!b || !b->shape || b->shape->getClassIndex() != PolyEllipsoid::getClassIndexStatic()) continue;
+				static_cast<const PolyEllipsoid&>(*b->shape).pose(*b->state, poses[b->id]);
+				valid[b->id] = 1;
+				if (b->bound && b->bound->getClassIndex() == PolyEllipsoidAabb::getClassIndexStatic()) {
+					const auto& box = static_cast<const PolyEllipsoidAabb&>(*b->bound);
+					turned          = turned || std::abs(b->state->ori.dot(box.refOri)) < box.cosHalfAllowance;
+				}
+			}
+			if (turned) scene->doSort = true;
+			owner.store(scene, std::memory_order_release);
+			iter.store(scene->iter, std::memory_order_release);
+		}
+
+		std::vector<PolyEllipsoidPose> poses;
+		std::vector<char>              valid;
+		std::atomic<long>              iter { -1 };
+		std::atomic<const Scene*>      owner { nullptr };
+		std::mutex                     mutex;
+	};
+
+	PoseTable& poseTable()
+	{
+		static PoseTable table;
+		return table;
+	}
+
+} // namespace
+
 PolyEllipsoidAabb::~PolyEllipsoidAabb() { }
 
 void Bo1_PolyEllipsoid_Aabb::go(const shared_ptr<Shape>& cm, shared_ptr<Bound>& bv, const Se3r& se3, const Body*)
@@ -94,20 +161,6 @@ void Bo1_PolyEllipsoid_Aabb::go(const shared_ptr<Shape>& cm, shared_ptr<Bound>& 
 
 PolyEllipsoidGeom::~PolyEllipsoidGeom() { }
 
-polyell::ContactCache PolyEllipsoidGeom::cache() const
-{
-	polyell::ContactCache c;
-	c.normal = toPolyell(kernelNormal);
-	c.valid  = kernelNormalValid;
-	return c;
-}
-
-void PolyEllipsoidGeom::setCache(const polyell::ContactCache& c)
-{
-	kernelNormal      = toEigen(c.normal);
-	kernelNormalValid = c.valid;
-}
-
 PolyEllipsoidIgBase::~PolyEllipsoidIgBase() { }
 
 PolyEllipsoidGeom* PolyEllipsoidIgBase::geomOf(const shared_ptr<Interaction>& c)
@@ -125,17 +178,11 @@ polyell::ContactOptions PolyEllipsoidIgBase::kernelOptions() const
 	return o;
 }
 
-void PolyEllipsoidIgBase::checkTurned(Body::id_t id, const State& st) const
+const PolyEllipsoidPose& PolyEllipsoidIgBase::pose(Body::id_t id, const State& st, const PolyEllipsoid& s, PolyEllipsoidPose& scratch) const
 {
-	const shared_ptr<Body>& b = Body::byId(id, scene);
-	if (!b || !b->bound || b->bound->getClassIndex() != PolyEllipsoidAabb::getClassIndexStatic()) return;
-	const auto& box = static_cast<const PolyEllipsoidAabb&>(*b->bound);
-	if (std::abs(st.ori.dot(box.refOri)) < box.cosHalfAllowance) {
-#ifdef YADE_OPENMP
-#pragma omp atomic write
-#endif
-		scene->doSort = true;
-	}
+	if (const PolyEllipsoidPose* p = poseTable().find(scene, id, st)) return *p;
+	s.pose(st, scratch);
+	return scratch;
 }
 
 void PolyEllipsoidIgBase::finish(
@@ -174,12 +221,14 @@ bool Ig2_PolyEllipsoid_PolyEllipsoid_ScGeom::go(
 {
 	const auto& a = static_cast<const PolyEllipsoid&>(*s1);
 	const auto& b = static_cast<const PolyEllipsoid&>(*s2);
-	checkTurned(c->getId1(), st1);
-	checkTurned(c->getId2(), st2);
 	const bool probe = !c->isReal() && !force; // a potential interaction: no geometry unless touching
 	if (probe && (st2.pos + shift2 - st1.pos).squaredNorm() > sq(a.boundingRadius + b.boundingRadius)) return false;
-	const Mat3 ra = a.shapeRotation(st1.ori), rb = b.shapeRotation(st2.ori);
-	const Vec3 oa = a.octantOrigin(st1.pos, ra), ob = b.octantOrigin(st2.pos, rb) + toPolyell(shift2);
+	PolyEllipsoidPose        scratch1, scratch2;
+	const PolyEllipsoidPose& pa = pose(c->getId1(), st1, a, scratch1);
+	const PolyEllipsoidPose& pb = pose(c->getId2(), st2, b, scratch2);
+	const Mat3&              ra = pa.rot;
+	const Mat3&              rb = pb.rot;
+	const Vec3               oa = pa.origin, ob = pb.origin + toPolyell(shift2);
 	PolyEllipsoidGeom*    g     = geomOf(c);
 	polyell::ContactCache cache = g->cache();
 	if (probe && cache.valid) {
@@ -231,11 +280,12 @@ bool Ig2_Sphere_PolyEllipsoid_ScGeom::go(
 {
 	const Real  radius = static_cast<const Sphere&>(*s1).radius;
 	const auto& b      = static_cast<const PolyEllipsoid&>(*s2);
-	checkTurned(c->getId2(), st2);
 	const bool probe = !c->isReal() && !force;
 	if (probe && (st2.pos + shift2 - st1.pos).squaredNorm() > sq(radius + b.boundingRadius)) return false;
-	const Mat3 rb     = b.shapeRotation(st2.ori);
-	const Vec3 ob     = b.octantOrigin(st2.pos, rb) + toPolyell(shift2);
+	PolyEllipsoidPose        scratch;
+	const PolyEllipsoidPose& pb     = pose(c->getId2(), st2, b, scratch);
+	const Mat3&              rb     = pb.rot;
+	const Vec3               ob     = pb.origin + toPolyell(shift2);
 	const Vec3 centre = toPolyell(st1.pos);
 	// The kernel is asked with the poly-ellipsoid first (normal body 2 -> 1); the geometry keeps
 	// body 1 -> 2.
@@ -293,15 +343,16 @@ bool Ig2_Wall_PolyEllipsoid_ScGeom::go(
 {
 	const auto& wall = static_cast<const Wall&>(*s1);
 	const auto& b    = static_cast<const PolyEllipsoid&>(*s2);
-	checkTurned(c->getId2(), st2);
 	const int  ax     = wall.axis;
 	const Real height = st2.pos[ax] + shift2[ax] - st1.pos[ax];
 	const bool probe  = !c->isReal() && !force;
 	if (probe && std::abs(height) > b.boundingRadius) return false;
 	Vec3 normal; // out of the wall, towards the particle's side
 	normal[ax] = wall.sense == 0 ? (height >= 0 ? 1.0 : -1.0) : (wall.sense > 0 ? 1.0 : -1.0);
-	const Mat3 rb = b.shapeRotation(st2.ori);
-	const Vec3 ob = b.octantOrigin(st2.pos, rb) + toPolyell(shift2);
+	PolyEllipsoidPose        scratch;
+	const PolyEllipsoidPose& pb = pose(c->getId2(), st2, b, scratch);
+	const Mat3&              rb = pb.rot;
+	const Vec3               ob = pb.origin + toPolyell(shift2);
 	// The particle's lowest point along -normal (support), its depth below the plane.
 	const Vec3 down = rb.transpose_times(-normal);
 	const Vec3 low  = ob + rb * b.core.support(down);
@@ -434,7 +485,6 @@ bool Ig2_Facet_PolyEllipsoid_ScGeom::go(
 {
 	const auto& facet = static_cast<const Facet&>(*s1);
 	const auto& b     = static_cast<const PolyEllipsoid&>(*s2);
-	checkTurned(c->getId2(), st2);
 	const bool probe = !c->isReal() && !force;
 	Vec3       v[3];
 	for (int i = 0; i < 3; ++i)
@@ -447,8 +497,10 @@ bool Ig2_Facet_PolyEllipsoid_ScGeom::go(
 		above = -above;
 	}
 	if (probe && above > b.boundingRadius) return false;
-	const Mat3 rb = b.shapeRotation(st2.ori);
-	const Vec3 ob = b.octantOrigin(st2.pos, rb) + toPolyell(shift2);
+	PolyEllipsoidPose             scratch;
+	const PolyEllipsoidPose&      pb  = pose(c->getId2(), st2, b, scratch);
+	const Mat3&                   rb  = pb.rot;
+	const Vec3                    ob  = pb.origin + toPolyell(shift2);
 	const polyell::ContactOptions opt = kernelOptions();
 
 	// Face: the lowest point below the plane, projected into the triangle.

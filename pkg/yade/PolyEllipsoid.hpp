@@ -30,6 +30,14 @@
 
 namespace yade {
 
+/// A PolyEllipsoid body's pose in the kernel's terms, for the State (pos, ori) it was made from.
+struct PolyEllipsoidPose {
+	Vector3r      pos;
+	Quaternionr   ori;
+	polyell::Mat3 rot;    // shape -> world
+	polyell::Vec3 origin; // octant-frame origin, world
+};
+
 class PolyEllipsoid : public Shape {
 public:
 	/// The polyell shape of semiAxes (kernel input), rebuilt by postLoad.
@@ -38,6 +46,8 @@ public:
 	polyell::Mat3 shapeRotation(const Quaternionr& ori) const;
 	/// Octant-frame origin (world) of a body at State.pos `pos` with shape rotation `rot`.
 	polyell::Vec3 octantOrigin(const Vector3r& pos, const polyell::Mat3& rot) const;
+	/// Both, for a body in state `st`.
+	void pose(const State& st, PolyEllipsoidPose& out) const;
 	/// Validates semiAxes (std::invalid_argument, i.e. ValueError, naming the bad one) and derives
 	/// the read-only attributes.
 	void postLoad(PolyEllipsoid&);
@@ -66,7 +76,7 @@ class PolyEllipsoidAabb : public Aabb {
 public:
 	virtual ~PolyEllipsoidAabb();
 	// clang-format off
-	YADE_CLASS_BASE_DOC_ATTRS_CTOR(PolyEllipsoidAabb,Aabb,"The :yref:`Aabb` of a :yref:`PolyEllipsoid`, with the orientation it was computed for: the box is the exact oriented box enlarged for a rotation of up to :yref:`Bo1_PolyEllipsoid_Aabb.rotationAllowance`, and the geometry functors ask the collider for a new one (:yref:`Scene.doSort`) once the body has turned further.",
+	YADE_CLASS_BASE_DOC_ATTRS_CTOR(PolyEllipsoidAabb,Aabb,"The :yref:`Aabb` of a :yref:`PolyEllipsoid`, with the orientation it was computed for: the box is the exact oriented box enlarged for a rotation of up to :yref:`Bo1_PolyEllipsoid_Aabb.rotationAllowance`, and the geometry functors ask the collider for a new one (:yref:`Scene.doSort`) once the body has turned further (checked for every PolyEllipsoid body once per step).",
 		((Quaternionr,refOri,Quaternionr::Identity(),Attr::readonly,"State.ori when the box was computed."))
 		((Real,cosHalfAllowance,-1,Attr::readonly,"cos(allowance / 2): the body has turned further than the allowance once $|q \\cdot q_{ref}| <$ this (-1: never)."))
 		,
@@ -82,8 +92,8 @@ public:
 	void go(const shared_ptr<Shape>& cm, shared_ptr<Bound>& bv, const Se3r& se3, const Body*) override;
 	FUNCTOR1D(PolyEllipsoid);
 	// clang-format off
-	YADE_CLASS_BASE_DOC_ATTRS(Bo1_PolyEllipsoid_Aabb,BoundFunctor,"Creates/updates the :yref:`PolyEllipsoidAabb` of a :yref:`PolyEllipsoid`: the exact axis-aligned box of the oriented particle, enlarged by :yref:`boundingRadius<PolyEllipsoid.boundingRadius>` × :yref:`rotationAllowance<Bo1_PolyEllipsoid_Aabb.rotationAllowance>` so that it holds the particle turned by up to that angle about its centroid. :yref:`InsertionSortCollider` re-sorts on centroid displacement only (:yref:`InsertionSortCollider.verletDist`); a particle turning further makes the PolyEllipsoid geometry functors request a new sort. In a sheared periodic cell the box is that of the bounding sphere (as :yref:`Bo1_Sphere_Aabb`).",
-		((Real,rotationAllowance,0.05,,"Rotation about the centroid [rad] the box is enlarged for; the collider re-sorts when a particle with potential interactions has turned further. 0: exact box, re-sorted whenever a particle turns (for colliders run every step)."))
+	YADE_CLASS_BASE_DOC_ATTRS(Bo1_PolyEllipsoid_Aabb,BoundFunctor,"Creates/updates the :yref:`PolyEllipsoidAabb` of a :yref:`PolyEllipsoid`: the exact axis-aligned box of the oriented particle, enlarged by :yref:`boundingRadius<PolyEllipsoid.boundingRadius>` × :yref:`rotationAllowance<Bo1_PolyEllipsoid_Aabb.rotationAllowance>` so that it holds the particle turned by up to that angle about its centroid. :yref:`InsertionSortCollider` re-sorts on centroid displacement only (:yref:`InsertionSortCollider.verletDist`); a particle turning further makes the PolyEllipsoid geometry functors request a new sort (they check every PolyEllipsoid body once per step, when they compute the step's poses). In a sheared periodic cell the box is that of the bounding sphere (as :yref:`Bo1_Sphere_Aabb`).",
+		((Real,rotationAllowance,0.05,,"Rotation about the centroid [rad] the box is enlarged for; the collider re-sorts when a particle has turned further. 0: exact box, re-sorted whenever a particle turns (for colliders run every step)."))
 	);
 	// clang-format on
 };
@@ -93,8 +103,12 @@ REGISTER_SERIALIZABLE(Bo1_PolyEllipsoid_Aabb);
     certificate, kept on virtual (near, not touching) interactions too. */
 class PolyEllipsoidGeom : public ScGeom {
 public:
-	polyell::ContactCache cache() const;
-	void                  setCache(const polyell::ContactCache&);
+	polyell::ContactCache cache() const { return { polyell::Vec3 { kernelNormal[0], kernelNormal[1], kernelNormal[2] }, kernelNormalValid }; }
+	void                  setCache(const polyell::ContactCache& c)
+	{
+		kernelNormal      = Vector3r(c.normal.x, c.normal.y, c.normal.z);
+		kernelNormalValid = c.valid;
+	}
 	virtual ~PolyEllipsoidGeom();
 	// clang-format off
 	YADE_CLASS_BASE_DOC_ATTRS_CTOR(PolyEllipsoidGeom,ScGeom,"Geometry of a contact of a :yref:`PolyEllipsoid` with a PolyEllipsoid, :yref:`Sphere`, :yref:`Wall` or :yref:`Facet`. As :yref:`ScGeom` (normal from body 1 to body 2, :yref:`penetrationDepth<ScGeom.penetrationDepth>` the depth of the common-normal contact, :yref:`contactPoint<GenericSpheresContact.contactPoint>` midway between the two surface points), with :yref:`radius1<GenericSpheresContact.refR1>` and :yref:`radius2<GenericSpheresContact.refR2>` the Gaussian radii of curvature $\\sqrt{\\rho_1 \\rho_2}$ of the surfaces at the contact, updated every step (a wall's or facet's radius follows the functor's ``hertzian`` convention). It also keeps the contact normal of the last query (the warm start of the next) and, for bodies apart, whether that normal still separates them (a certificate: $h_1(n) + h_2(-n) < 0$ for support functions $h$) so near pairs cost two support evaluations instead of a search.",
@@ -121,10 +135,11 @@ protected:
 	/// ScGeom::precompute (non-spherical relative velocity: avoidGranularRatcheting off).
 	void finish(PolyEllipsoidGeom& g, const polyell::ContactResult& r, Real radius1, Real radius2, const State& st1, const State& st2,
 	            const Vector3r& shift2, const shared_ptr<Interaction>& c) const;
-	/// Request a new sort when the body's box was made for an orientation it has turned away
-	/// from (see PolyEllipsoidAabb).
-	void checkTurned(Body::id_t id, const State& st) const;
-	polyell::ContactOptions kernelOptions() const;
+	/// The pose of PolyEllipsoid body `id` in state `st`: from the step's table of poses (each
+	/// body takes part in about a dozen interactions, its pose is computed once per step), or
+	/// computed into `scratch` when the table has none for that state.
+	const PolyEllipsoidPose& pose(Body::id_t id, const State& st, const PolyEllipsoid& s, PolyEllipsoidPose& scratch) const;
+	polyell::ContactOptions  kernelOptions() const;
 
 public:
 	virtual ~PolyEllipsoidIgBase();

@@ -10,6 +10,7 @@
 - a prolate lying on a Wall matches Hertz with its Gaussian radius sqrt(a^2/b * b) = a;
 - two prolates pressed together side by side (equators touching, R* = a/2) and a YADE Sphere
   pressed on a PolyEllipsoid give the analytic Hertz force;
+- two prolates touching across a periodic cell's boundary: Hertz's force, no torque;
 - the class attributes (volume, centroid, principal frame, inertia) and body()/shape_pose()
   round trip; bad semi-axes raise ValueError naming the axis.
 """
@@ -117,7 +118,7 @@ for law in ("polyell", "yade"):
     O.bodies.append(pe.body([a, a, bb, bb, bb, bb], (0, 2 * bb - depth, 0), fixed=True))
     O.engines = pe.engines(gravity=(0, 0, 0), law=law)
     O.dt = pe.time_step()
-    O.run(1, True)
+    O.step()
     i = O.interactions[0, 1]
     t.close(i.geom.penetrationDepth, depth, 1e-12, "pressed prolates: depth")
     t.close(i.phys.normalForce.norm(), t.hertz_force(depth, a / 2), 1e-9,
@@ -130,10 +131,56 @@ rs, depth = 0.05, 1e-3
 O.bodies.append(utils.sphere((0.0, 0.0, bb + rs - depth), rs, fixed=True))
 O.engines = pe.engines(gravity=(0, 0, 0))
 O.dt = pe.time_step()
-O.run(1, True)
+O.step()
 i = O.interactions[0, 1]
 big = a * a / bb
 t.close(i.geom.refR2 if i.id1 == 1 else i.geom.refR1, big, 1e-9, "oblate top: Gaussian radius a^2/b")
 t.close(i.phys.normalForce.norm(), t.hertz_force(depth, big * rs / (big + rs)), 1e-9,
         "YADE Sphere on a PolyEllipsoid: Hertz force")
+# ---------------------------------------------------------------------- periodic cell
+# Two prolates side by side across the cell's x boundary (equators touching, R* = a/2): the
+# force is Hertz's, equal and opposite, along x, without torque. Offset along their axes, the
+# contact leaves the line of centres: polyell's law gives the torques of the same pair placed
+# without the cell (YADE's Mindlin puts its periodic torque on the line of centres).
+for law in ("polyell", "yade"):
+    O = t.reset()
+    O.periodic = True
+    O.cell.setBox(2.0, 2.0, 2.0)
+    depth = 1e-3
+    O.bodies.append(pe.body([bb, bb, a, a, bb, bb], (bb - depth / 2, 1.0, 1.0), fixed=True))
+    O.bodies.append(pe.body([bb, bb, a, a, bb, bb], (2.0 - bb + depth / 2, 1.0, 1.0), fixed=True))
+    O.engines = pe.engines(gravity=(0, 0, 0), law=law)
+    O.dt = pe.time_step()
+    O.step()
+    real = [i for i in O.interactions if i.isReal]
+    t.check(len(real) == 1, f"periodic, {law} law: one contact across the boundary ({len(real)})")
+    if real:
+        f0, f1 = np.array(O.forces.f(0)), np.array(O.forces.f(1))
+        t.close(np.linalg.norm(f0), t.hertz_force(depth, a / 2), 1e-9, f"periodic, {law} law: Hertz force")
+        t.check(np.allclose(f0, -f1) and abs(f0[0]) > 0.999 * np.linalg.norm(f0),
+                f"periodic, {law} law: equal, opposite, along x")
+        tq = max(np.linalg.norm(O.forces.t(0)), np.linalg.norm(O.forces.t(1)))
+        t.check(tq < 1e-9 * np.linalg.norm(f0) * a, f"periodic, {law} law: no torque ({tq:.3g} N m)")
+
+
+def offset_pair(periodic):
+    O = t.reset()
+    O.periodic = periodic
+    if periodic:
+        O.cell.setBox(2.0, 2.0, 2.0)
+    x1 = 2.0 - bb + 3e-3 / 2 if periodic else -bb + 3e-3 / 2
+    O.bodies.append(pe.body([bb, bb, a, a, bb, bb], (bb - 3e-3 / 2, 1.0, 1.0), fixed=True))
+    O.bodies.append(pe.body([bb, bb, a, a, bb, bb], (x1, 1.05, 1.0), fixed=True))
+    O.engines = pe.engines(gravity=(0, 0, 0))
+    O.dt = pe.time_step()
+    O.step()
+    return [np.array(v) for v in (O.forces.f(0), O.forces.t(0), O.forces.f(1), O.forces.t(1))]
+
+
+per, flat = offset_pair(True), offset_pair(False)
+scale = np.linalg.norm(flat[0]) * a
+t.check(np.linalg.norm(flat[0]) > 0 and np.linalg.norm(flat[1]) > 1e-3 * scale,
+        f"offset pair: in contact, with a torque ({np.linalg.norm(flat[1]):.3g} N m)")
+t.check(all(np.allclose(p, q, rtol=1e-9, atol=1e-9 * scale) for p, q in zip(per, flat)),
+        "periodic offset pair, polyell law: forces and torques of the same pair without the cell")
 t.finish()

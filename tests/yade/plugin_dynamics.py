@@ -52,7 +52,7 @@ for e in (0.5, 0.9):
     O.trackEnergy = True
     touched = False
     while O.iter < 100000:
-        O.run(1, True)
+        O.step()
         if O.interactions.countReal():
             touched = True
         elif touched:
@@ -133,7 +133,7 @@ particles = [bb for bb in O.bodies if not isinstance(bb.shape, wrapper.Wall)]
 O.engines = pe.engines(gravity=(0, 0, -t.G), damping=0.0, restitution=0.3)
 O.dt = pe.time_step(0.1)
 O.trackEnergy = True
-O.run(1, True)
+O.step()
 e0 = energy_total(O)
 pot0 = sum(bb.state.mass * t.G * bb.state.pos[2] for bb in particles)
 O.run(100000, True)
