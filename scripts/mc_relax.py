@@ -5,7 +5,7 @@
     yade scripts/mc_relax.py ...            (with the 3D view; press play or O.run())
 
 polyell's C++ MonteCarloPacking does the relaxation (He et al. 1999, extended); O.bodies
-mirrors it (one Polyhedra/Sphere body per particle), O.engines is one PyRunner taking
+mirrors it (one PolyEllipsoid body per particle), O.engines is one PyRunner taking
 --substeps MC steps per YADE iteration. O.time counts MC steps. Outputs go to --out DIR
 (see polyell.yade_bridge.cli). Exit status: 0 converged or step cap reached, 1 on error,
 2 on bad options.

@@ -125,7 +125,7 @@ namespace {
 
 PolyEllipsoidAabb::~PolyEllipsoidAabb() { }
 
-void Bo1_PolyEllipsoid_Aabb::go(const shared_ptr<Shape>& cm, shared_ptr<Bound>& bv, const Se3r& se3, const Body*)
+void Bo1_PolyEllipsoid_Aabb::go(const shared_ptr<Shape>& cm, shared_ptr<Bound>& bv, const Se3r& se3, const Body* body)
 {
 	const auto& pe = static_cast<const PolyEllipsoid&>(*cm);
 	if (!bv || bv->getClassIndex() != PolyEllipsoidAabb::getClassIndexStatic()) bv = shared_ptr<Bound>(new PolyEllipsoidAabb);
@@ -145,6 +145,16 @@ void Bo1_PolyEllipsoid_Aabb::go(const shared_ptr<Shape>& cm, shared_ptr<Bound>& 
 		const Vector3r centre = scene->cell->unshearPt(pos);
 		box.min               = centre - half;
 		box.max               = centre + half;
+		box.refOri            = se3.orientation;
+		box.cosHalfAllowance  = -1;
+		return;
+	}
+	if (body && body->intrs.empty()) {
+		// A body with no interaction is checked by no geometry functor while it turns: its box
+		// is the bounding sphere's, which holds it in any orientation, until one appears.
+		const Vector3r centre = scene->isPeriodic ? Vector3r(scene->cell->unshearPt(pos)) : pos;
+		box.min               = centre - Vector3r::Constant(pe.boundingRadius);
+		box.max               = centre + Vector3r::Constant(pe.boundingRadius);
 		box.refOri            = se3.orientation;
 		box.cosHalfAllowance  = -1;
 		return;

@@ -13,7 +13,7 @@ PolyEllipsoid bodies in YADE's own loop (the polyell YADE plugin):
     b = pe.body(semi_axes, centroid, (w, x, y, z))   # a Body; pe.shape_pose(b) gives it back
     O.engines = pe.engines(gravity=(0, 0, -9.81)); O.dt = pe.time_step()
 
-Bodies: one per particle (Sphere or Polyhedra hull; mass, inertia, FrictMat), walls as
+Bodies: one PolyEllipsoid body per particle (mass, principal inertia, FrictMat), walls as
 Box bodies; engines: one PyRunner driving polyell's C++ engine (see
 polyell.yade_bridge.driver for sub-steps, syncing and user edits).
 """

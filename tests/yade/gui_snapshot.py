@@ -3,7 +3,7 @@
 
     xvfb-run -a -s "-screen 0 1024x768x24" yade -x tests/yade/gui_snapshot.py OUT.png [shape] [n]
 
-Builds a Monte Carlo packing in a walled box (Polyhedra hulls of the particles, Box walls),
+Builds a Monte Carlo packing in a walled box (PolyEllipsoid bodies drawn by Gl1_PolyEllipsoid, Box walls),
 runs it to convergence, opens the 3D view, asks it for a snapshot while pumping the Qt event
 loop (the view draws only from the event loop; a yade -x script otherwise blocks it), and
 converts QGLViewer's JPEG to PNG. Exit 0 when the PNG exists and particles cover > 5% of it.

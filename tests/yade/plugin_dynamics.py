@@ -9,6 +9,7 @@
 - a prolate released at 45 degrees onto a floor ends lying flat;
 - a mixed pile (YADE Spheres and PolyEllipsoid prolates and carrots) poured into a box of
   Walls comes to rest inside it, with small overlaps and a balanced energy;
+- a needle turning in place touches a sphere its box did not reach when the collider last ran;
 - the same prolate in polyell's DemScene and in YADE's loop agrees to the discretisation error;
 - O.save / O.load mid-run: the loaded scene holds the PolyEllipsoid bodies, geometries (warm
   starts) and contact springs, and goes on as the original run does.
@@ -25,6 +26,7 @@ import plugin_util as t  # noqa: E402
 import polyell  # noqa: E402
 import polyell.yade as pe  # noqa: E402
 from yade import utils, wrapper  # noqa: E402
+from yade.minieigenHP import Vector3  # noqa: E402
 
 
 def energy_total(O):
@@ -148,6 +150,29 @@ t.check(abs(energy_total(O) - e0) < 2e-3 * pot0,
         f"mixed pile: energy balance {energy_total(O) - e0:.3g} J of {pot0:.4g} J")
 kinds = {type(i.geom).__name__ for i in O.interactions if i.isReal}
 t.check(kinds == {"PolyEllipsoidGeom", "ScGeom"}, f"mixed pile: sphere and poly-ellipsoid contacts {kinds}")
+
+# ---------------------------------------------------------------------- a needle turning in place
+# The collider re-sorts on displacement only; a 10:1 needle spinning about its centroid towards
+# a sphere that its box did not reach must still touch it (a turn beyond
+# Bo1_PolyEllipsoid_Aabb.rotationAllowance asks for a new sort).
+O = t.reset()
+O.bodies.append(pe.body([1.0, 1.0, 0.1, 0.1, 0.1, 0.1], (0, 0, 0)))
+needle = O.bodies[-1]
+omega = Vector3(0, 0, 2.0)
+needle.state.angVel = omega
+needle.state.angMom = Vector3(0, 0, needle.state.inertia[2] * 2.0)  # principal axis z
+O.bodies.append(utils.sphere((0.0, 0.75, 0.0), 0.2))
+ball = O.bodies[-1]
+O.engines = pe.engines(gravity=(0, 0, 0), verlet_dist=0.05)
+O.dt = pe.time_step()
+touched_at = None
+for k in range(int(1.2 / O.dt)):  # 2.4 rad: the tip sweeps past the sphere
+    O.step()
+    if touched_at is None and O.interactions.countReal():
+        touched_at = O.time
+t.check(touched_at is not None and ball.state.vel.norm() > 0,
+        f"needle turning in place touches the sphere (at t = {touched_at} s, sphere speed "
+        f"{ball.state.vel.norm():.3g} m/s)")
 
 # ---------------------------------------------------------------------- O.save / O.load round trip
 O = t.reset()
