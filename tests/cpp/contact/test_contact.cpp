@@ -413,3 +413,44 @@ TEST(ContactFuzz, SeededRandomPairsAreFiniteAndConsistent) {
 
 }  // namespace
 }  // namespace polyell
+
+namespace polyell {
+namespace {
+
+// contact_sphere(): the mixed sphere path without a PolyEllipsoid for the sphere (the YADE
+// plugin's Ig2_Sphere_PolyEllipsoid_ScGeom) and, with radius 0, a warm-startable point query.
+TEST(Contact, SphereOverloadIsTheSphereShapesQuery) {
+  const PolyEllipsoid carrot({1.0, 0.4, 0.4, 0.4, 0.4, 0.4});
+  const Quat q = Quat{0.9, 0.2, -0.3, 0.1}.normalized();
+  const Mat3 rot = q.to_matrix();
+  for (const Vec3 c : {Vec3{1.2, 0.3, 0.1}, Vec3{-0.5, 0.6, 0.2}, Vec3{3.0, 0.0, 0.0}}) {
+    const ContactResult want = contact(carrot, {}, rot, PolyEllipsoid::sphere(0.3), c, Mat3::identity());
+    const ContactResult got = contact_sphere(carrot, {}, rot, 0.3, c);
+    EXPECT_EQ(got.depth, want.depth);
+    EXPECT_EQ(got.normal.x, want.normal.x);
+    EXPECT_EQ(got.point_a.y, want.point_a.y);
+    EXPECT_EQ(got.radius_a, want.radius_a);
+    EXPECT_EQ(got.radius_b, 0.3);
+  }
+  for (const Vec3 p : {Vec3{0.9, 0.1, 0.0}, Vec3{0.2, 0.0, 0.1}, Vec3{-1.0, 0.5, 0.5}}) {
+    ContactCache cache;
+    const ContactResult cold = contact_sphere(carrot, {}, rot, 0.0, p, &cache);
+    EXPECT_NEAR(-cold.depth, signed_distance(carrot, q.inverse_rotate(p)), 1e-12);
+    const ContactResult warm = contact_sphere(carrot, {}, rot, 0.0, p, &cache);
+    EXPECT_NEAR(warm.depth, cold.depth, 1e-14);
+    EXPECT_LE(warm.iterations, 2);
+  }
+}
+
+TEST(Shape, AabbOfRotationMatrixIsTheQuaternionsBox) {
+  const PolyEllipsoid s({1.0, 0.4, 0.5, 0.5, 0.6, 0.2});
+  const Quat q = Quat{0.3, -0.2, 0.8, 0.4}.normalized();
+  const Aabb a = s.aabb({1, 2, 3}, q), b = s.aabb({1, 2, 3}, q.to_matrix());
+  for (int k = 0; k < 3; ++k) {
+    EXPECT_EQ(a.lo[k], b.lo[k]);
+    EXPECT_EQ(a.hi[k], b.hi[k]);
+  }
+}
+
+}  // namespace
+}  // namespace polyell

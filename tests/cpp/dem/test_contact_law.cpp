@@ -1,10 +1,12 @@
 // SPDX-License-Identifier: MIT
 // Contact law: restitution calibration, Hertz normal force against the analytic law (pairs
-// and walls, sphere and poly-ellipsoid paths), Coulomb cap, parameter validation.
+// and walls, sphere and poly-ellipsoid paths), Coulomb cap, parameter validation, the law built
+// from sub-model constants.
 #include <gtest/gtest.h>
 
 #include <cmath>
 
+#include "common/refusal.hpp"
 #include "dem/contact_law.hpp"
 #include "dem/scene.hpp"
 #include "dem_test_util.hpp"
@@ -138,6 +140,44 @@ TEST(MaterialValidation, NamesTheBadParameter) {
   m = Material{};
   m.local_damping = 1.0;
   expect_bad(m, "local_damping");
+}
+
+}  // namespace
+}  // namespace polyell
+
+namespace polyell {
+namespace {
+
+// The constructor from sub-model constants (YADE's Ip2 combining two materials): the law of
+// Material's own constants, and each constant out of range refused by name.
+TEST(ContactLaw, FromSubModelsIsTheMaterialsLaw) {
+  Material mat = test::material(0.5, 0.3);
+  mat.rolling_friction = 0.1;
+  const ContactLaw a(mat);
+  const ContactLaw b(a.normal(), a.damping(), a.tangential(), a.rolling());
+  ContactHistory ha, hb;
+  ContactKinematics k = test::loaded_contact();
+  k.angular_velocity = {0.1, -0.2, 0.3};
+  k.rolling_radius = 0.5;
+  k.rolling_inertia = 0.2;
+  for (int step = 0; step < 3; ++step) {
+    ContactForces fa, fb;
+    a.evaluate(k, 1e-4, ha, fa);
+    b.evaluate(k, 1e-4, hb, fb);
+    EXPECT_EQ(fa.force.x, fb.force.x);
+    EXPECT_EQ(fa.force.z, fb.force.z);
+    EXPECT_EQ(fa.torque.y, fb.torque.y);
+    EXPECT_EQ(fa.damping_work, fb.damping_work);
+  }
+  const HertzNormal n{1e8};
+  const ViscousDamping d{0.2};
+  const MindlinTangential t{4e7, 0.5};
+  const RollingResistance r{0.0, 0.3};
+  EXPECT_NE(test::refusal([&] { ContactLaw(HertzNormal{-1.0}, d, t, r); }).find("E*"), std::string::npos);
+  EXPECT_NE(test::refusal([&] { ContactLaw(n, ViscousDamping{NAN}, t, r); }).find("damping ratio"), std::string::npos);
+  EXPECT_NE(test::refusal([&] { ContactLaw(n, d, MindlinTangential{0.0, 0.5}, r); }).find("G*"), std::string::npos);
+  EXPECT_NE(test::refusal([&] { ContactLaw(n, d, MindlinTangential{4e7, -1}, r); }).find("friction"), std::string::npos);
+  EXPECT_NE(test::refusal([&] { ContactLaw(n, d, t, RollingResistance{-0.1, 0.3}); }).find("rolling friction"), std::string::npos);
 }
 
 }  // namespace
