@@ -253,6 +253,21 @@ ContactResult contact_sphere(const PolyEllipsoid& a, const Vec3& pa, const Mat3&
   return r;
 }
 
+ContactResult wall_contact(const PolyEllipsoid& a, const Vec3& pa, const Mat3& ra,
+                           const Vec3& plane_point, const Vec3& m) {
+  const Vec3 down_local = ra.transpose_times(-m);
+  const Vec3 low = pa + ra * a.support(down_local);
+  ContactResult r;
+  r.depth = dot(plane_point - low, m);
+  r.normal = -m;
+  r.point_a = low;
+  r.point_b = low + m * r.depth;
+  r.radius_a = a.curvature_for_normal(down_local).gaussian_radius();
+  r.radius_b = std::numeric_limits<double>::infinity();
+  r.status = r.depth > 0.0 ? ContactStatus::Overlapping : ContactStatus::Separated;
+  return r;
+}
+
 double signed_distance(const PolyEllipsoid& shape, const Vec3& p, const ContactOptions& opt) {
   if (shape.kind() == ShapeKind::Sphere) return norm(p) - shape.max_semi_axis();
   // sd(p) = -min_n (h(n) - n . p): the gap of the shape and the point p (a sphere of radius 0).

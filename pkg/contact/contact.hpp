@@ -102,6 +102,10 @@ inline ContactResult sphere_sphere_contact(double ra, const Vec3& ca, double rb,
 /// the free side. Fields as for contact(), B being the wall (radius_b = +inf).
 ContactResult wall_contact(const PolyEllipsoid& a, const Vec3& pos_a, const Quat& quat_a,
                            const Vec3& plane_point, const Vec3& plane_normal);
+/// The same query with the orientation as a rotation matrix (shape -> world), for callers that
+/// keep one (the YADE plugin's wall and facet functors); plane_normal unit.
+ContactResult wall_contact(const PolyEllipsoid& a, const Vec3& pos_a, const Mat3& rot_a,
+                           const Vec3& plane_point, const Vec3& plane_normal);
 
 /// A sphere of radius r centred at c against the half-space behind a plane (plane_normal unit):
 /// wall_contact() in closed form (exact radius r and lowest point c - r n, where the general

@@ -29,6 +29,19 @@ namespace {
 	// makes it vanish (as polyell's engine does).
 	Real radiusFloor(const PolyEllipsoid& s) { return 1e-6 * s.core.min_semi_axis(); }
 
+	// The particle (body 2) against the plane through `point` with unit normal `n` towards it
+	// (body 1, a wall or a facet's plane): polyell's wall_contact with the roles swapped, so the
+	// normal points from the plane to the particle, point_a is on the plane and radius_b is the
+	// particle's.
+	ContactResult planeContact(const PolyEllipsoid& b, const Vec3& ob, const Mat3& rb, const Vec3& point, const Vec3& n)
+	{
+		ContactResult r = polyell::wall_contact(b.core, ob, rb, point, n);
+		r.normal        = n;
+		std::swap(r.point_a, r.point_b);
+		std::swap(r.radius_a, r.radius_b);
+		return r;
+	}
+
 } // namespace
 
 PolyEllipsoid::~PolyEllipsoid() { }
@@ -363,20 +376,10 @@ bool Ig2_Wall_PolyEllipsoid_ScGeom::go(
 	const PolyEllipsoidPose& pb = pose(c->getId2(), st2, b, scratch);
 	const Mat3&              rb = pb.rot;
 	const Vec3               ob = pb.origin + toPolyell(shift2);
-	// The particle's lowest point along -normal (support), its depth below the plane.
-	const Vec3 down = rb.transpose_times(-normal);
-	const Vec3 low  = ob + rb * b.core.support(down);
-	const Real depth = dot(toPolyell(st1.pos) - low, normal);
-	if (probe && !(depth > 0)) return false;
-	PolyEllipsoidGeom* g = geomOf(c);
-	ContactResult      r;
-	r.depth            = depth;
-	r.normal           = normal;
-	r.point_a          = low + normal * depth; // on the wall's plane
-	r.point_b          = low;
-	r.status           = depth > 0 ? polyell::ContactStatus::Overlapping : polyell::ContactStatus::Separated;
-	const Real radius  = std::max(b.core.curvature_for_normal(down).gaussian_radius(), radiusFloor(b));
-	finish(*g, r, hertzian ? 1e8 * radius : radius, radius, st1, st2, shift2, c);
+	ContactResult r = planeContact(b, ob, rb, toPolyell(st1.pos), normal);
+	if (probe && !(r.depth > 0)) return false;
+	const Real radius = std::max(r.radius_b, radiusFloor(b));
+	finish(*geomOf(c), r, hertzian ? 1e8 * radius : radius, radius, st1, st2, shift2, c);
 	return true;
 }
 
@@ -514,10 +517,9 @@ bool Ig2_Facet_PolyEllipsoid_ScGeom::go(
 	const polyell::ContactOptions opt = kernelOptions();
 
 	// Face: the lowest point below the plane, projected into the triangle.
-	const Vec3    down  = rb.transpose_times(-n);
-	const Vec3    low   = ob + rb * b.core.support(down);
-	const Real    depth = dot(v[0] - low, n);
-	const Vec3    q     = low + n * depth;
+	const ContactResult face  = planeContact(b, ob, rb, v[0], n);
+	const Real          depth = face.depth;
+	const Vec3          q     = face.point_a; // on the plane
 	Real          outside[3]; // distance of q outside each edge's line, in the plane
 	Vec3          edgeOut[3];
 	bool          inside = true;
@@ -535,13 +537,9 @@ bool Ig2_Facet_PolyEllipsoid_ScGeom::go(
 	Real               radius = 0;
 	if (inside || !(depth > 0)) {
 		if (probe && !(depth > 0)) return false;
-		r.depth   = depth;
-		r.normal  = n;
-		r.point_a = q;
-		r.point_b = low;
-		r.status  = depth > 0 ? polyell::ContactStatus::Overlapping : polyell::ContactStatus::Separated;
-		radius    = b.core.curvature_for_normal(down).gaussian_radius();
-		g         = geomOf(c);
+		r      = face;
+		radius = face.radius_b;
+		g      = geomOf(c);
 		g->setCache({ n, true });
 	} else {
 		// Edge or vertex: the deepest point of the boundary on the outer side of q.
@@ -567,12 +565,10 @@ bool Ig2_Facet_PolyEllipsoid_ScGeom::go(
 			radius    = e.radius_a;
 		}
 		if (!found) { // over a coplanar neighbour: apart from this facet by q's distance outside it
-			r.depth   = -std::max(std::max(outside[0], outside[1]), outside[2]);
-			r.normal  = n;
-			r.point_a = q;
-			r.point_b = low;
-			r.status  = polyell::ContactStatus::Separated;
-			radius    = b.core.curvature_for_normal(down).gaussian_radius();
+			r        = face;
+			r.depth  = -std::max(std::max(outside[0], outside[1]), outside[2]);
+			r.status = polyell::ContactStatus::Separated;
+			radius   = face.radius_b;
 		}
 		g->setCache({ r.normal, true });
 		if (probe && !(r.depth > 0)) {

@@ -3,16 +3,17 @@
 
     xvfb-run -a -s "-screen 0 1024x768x24" yade -x tests/yade/gui_snapshot.py OUT.png [shape] [n]
 
-Builds a Monte Carlo packing in a walled box (PolyEllipsoid bodies drawn by Gl1_PolyEllipsoid, Box walls),
-runs it to convergence, opens the 3D view, asks it for a snapshot while pumping the Qt event
-loop (the view draws only from the event loop; a yade -x script otherwise blocks it), and
-converts QGLViewer's JPEG to PNG. Exit 0 when the PNG exists and particles cover > 5% of it.
+Builds a Monte Carlo packing in a walled box (PolyEllipsoid bodies drawn by Gl1_PolyEllipsoid,
+Box walls), runs it to convergence, opens the 3D view and saves a PNG of it (qt_snapshot.py).
+Exit 0 when the PNG exists and particles cover > 5% of it.
 """
 import os
 import sys
-import time
 
 from yade import qt, wrapper
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(sys.argv[0])))
+import qt_snapshot  # noqa: E402  (tests/yade/qt_snapshot.py)
 
 import polyell
 import polyell.yade as pe
@@ -25,33 +26,9 @@ O = wrapper.Omega()
 pe.monte_carlo(polyell.assembly(shape, n, 3), seed=3, boundary="walls", quiet=True)
 print("stop:", pe.run(), flush=True)
 
-from PyQt5.QtGui import QImage  # noqa: E402  (PyQt5 comes with YADE's Qt GUI)
-from PyQt5.QtWidgets import QApplication  # noqa: E402
-
 view = qt.View()
 view.showEntireScene()
-app = QApplication.instance()
-raw = out + ".jpg"
-asked = False
-t0 = time.time()
-while time.time() - t0 < 20:
-    app.processEvents()
-    time.sleep(0.05)
-    if not asked and time.time() - t0 > 1.0:
-        view.saveSnapshot(raw)
-        asked = True
-    if asked and os.path.exists(raw) and os.path.getsize(raw) > 0:
-        time.sleep(0.2)
-        app.processEvents()
-        break
-if not os.path.exists(raw):
-    print("no snapshot was written", file=sys.stderr)
-    sys.exit(3)
-img = QImage(raw)
-if img.isNull() or not img.save(out, "PNG"):
-    print(f"cannot convert {raw} to PNG", file=sys.stderr)
-    sys.exit(4)
-os.unlink(raw)
+img = qt_snapshot.save_png(view, out)
 # Particles visible: count pixels of the particles' orange (red well above blue); the
 # background and the wire walls are grey.
 step = 4

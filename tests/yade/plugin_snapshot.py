@@ -3,15 +3,16 @@
 
     xvfb-run -a -s "-screen 0 1024x768x24" yade -x tests/yade/plugin_snapshot.py OUT.png
 
-A sphere, prolate, oblate, carrot and half-dome (polyell.SHAPES' reference semi-axes, scaled)
-in a row on a floor, each with its own colour; the view is opened, the Qt event loop pumped
-(a yade -x script otherwise blocks it) and a snapshot saved as PNG. Exit 0 when there are five
+A sphere, prolate, oblate, carrot and half-dome in a row, each with its own colour, seen from
+the side in the 3D view and saved as PNG (qt_snapshot.py). Exit 0 when there are five
 silhouettes, each of its shape's colour and with its true width / height on screen (seen from
 the side: (x+ + x-) / (z+ + z-), 1 for the sphere to 2.5 for the prolate).
 """
 import os
 import sys
-import time
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(sys.argv[0])))
+import qt_snapshot  # noqa: E402  (tests/yade/qt_snapshot.py)
 
 import polyell.yade as pe
 from yade import qt, utils, wrapper
@@ -31,36 +32,12 @@ for name, a, color in shapes:
     O.bodies.append(b)
     x += 2.4
 
-from PyQt5.QtGui import QImage  # noqa: E402
-from PyQt5.QtWidgets import QApplication  # noqa: E402
-
 wrapper.Gl1_PolyEllipsoid.quality = 16
 view = qt.View()
 view.viewDir = Vector3(0, 1, 0)  # looking along +y: x to the right, z up
 view.upVector = Vector3(0, 0, 1)
 view.showEntireScene()
-app = QApplication.instance()
-raw = out + ".jpg"
-asked = False
-t0 = time.time()
-while time.time() - t0 < 20:
-    app.processEvents()
-    time.sleep(0.05)
-    if not asked and time.time() - t0 > 1.0:
-        view.saveSnapshot(raw)
-        asked = True
-    if asked and os.path.exists(raw) and os.path.getsize(raw) > 0:
-        time.sleep(0.2)
-        app.processEvents()
-        break
-if not os.path.exists(raw):
-    print("no snapshot was written", file=sys.stderr)
-    sys.exit(3)
-img = QImage(raw)
-if img.isNull() or not img.save(out, "PNG"):
-    print(f"cannot convert {raw} to PNG", file=sys.stderr)
-    sys.exit(4)
-os.unlink(raw)
+img = qt_snapshot.save_png(view, out)
 
 
 def channels(p):

@@ -442,6 +442,21 @@ TEST(Contact, SphereOverloadIsTheSphereShapesQuery) {
   }
 }
 
+TEST(Contact, WallContactOfRotationMatrixIsTheQuaternionsQuery) {
+  const PolyEllipsoid s({1.0, 0.4, 0.5, 0.5, 0.6, 0.2});
+  const Quat q = Quat{0.3, -0.2, 0.8, 0.4}.normalized();
+  const Vec3 n = normalized(Vec3{0.1, -0.2, 1.0});
+  const ContactResult a = wall_contact(s, {0.1, 0.2, 0.3}, q, {0, 0, 0.5}, n);
+  const ContactResult b = wall_contact(s, {0.1, 0.2, 0.3}, q.to_matrix(), {0, 0, 0.5}, n);
+  EXPECT_EQ(a.status, b.status);
+  EXPECT_NEAR(a.depth, b.depth, 1e-15);
+  EXPECT_NEAR(norm(a.point_a - b.point_a), 0.0, 1e-15);
+  EXPECT_NEAR(norm(a.point_b - b.point_b), 0.0, 1e-15);
+  EXPECT_NEAR(a.radius_a, b.radius_a, 1e-13);
+  EXPECT_NEAR(norm(a.normal - b.normal), 0.0, 1e-15);
+  EXPECT_TRUE(std::isinf(b.radius_b));
+}
+
 TEST(Shape, AabbOfRotationMatrixIsTheQuaternionsBox) {
   const PolyEllipsoid s({1.0, 0.4, 0.5, 0.5, 0.6, 0.2});
   const Quat q = Quat{0.3, -0.2, 0.8, 0.4}.normalized();
