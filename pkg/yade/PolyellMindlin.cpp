@@ -32,11 +32,14 @@ Ip2_FrictMat_FrictMat_PolyellMindlinPhys::~Ip2_FrictMat_FrictMat_PolyellMindlinP
 
 void Ip2_FrictMat_FrictMat_PolyellMindlinPhys::postLoad(Ip2_FrictMat_FrictMat_PolyellMindlinPhys&)
 {
+	const std::string name = "Ip2_FrictMat_FrictMat_PolyellMindlinPhys.";
 	try {
 		dampingRatio = polyell::damping_ratio_for_restitution(restitution);
 	} catch (const std::invalid_argument& e) {
-		throw std::invalid_argument(std::string("Ip2_FrictMat_FrictMat_PolyellMindlinPhys.") + e.what());
+		throw std::invalid_argument(name + e.what());
 	}
+	for (const auto& [attr, v] : { std::pair<const char*, Real> { "rollingFriction", rollingFriction }, { "rollingDamping", rollingDamping } })
+		if (!(std::isfinite(v) && v >= 0)) throw std::invalid_argument(name + attr + " must be finite and >= 0, got " + std::to_string(v));
 }
 
 void Ip2_FrictMat_FrictMat_PolyellMindlinPhys::go(const shared_ptr<Material>& b1, const shared_ptr<Material>& b2, const shared_ptr<Interaction>& interaction)
@@ -53,8 +56,19 @@ void Ip2_FrictMat_FrictMat_PolyellMindlinPhys::go(const shared_ptr<Material>& b1
 	p->dampingRatio           = dampingRatio;
 	p->rollingFriction        = rollingFriction;
 	p->rollingDamping         = rollingDamping;
-	p->postLoad(*p); // throws (ValueError) naming a constant out of range
+	try {
+		p->postLoad(*p);
+	} catch (const std::invalid_argument& e) {
+		// An exception cannot leave YADE's parallel interaction loop (it would abort yade): the
+		// run stops after this step instead, saying which materials, and the contact exerts no
+		// force (Law2 sees no law).
+		LOG_ERROR("materials " << b1->id << " (" << b1->label << ") and " << b2->id << " (" << b2->label << ") give no Hertz-Mindlin contact: "
+		                       << e.what() << "; stopping the simulation");
+		scene->stopAtIter = scene->iter + 1;
+	}
 }
+
+CREATE_LOGGER(Ip2_FrictMat_FrictMat_PolyellMindlinPhys);
 
 CREATE_LOGGER(Law2_ScGeom_PolyellMindlinPhys_Mindlin);
 
@@ -69,7 +83,7 @@ bool Law2_ScGeom_PolyellMindlinPhys_Mindlin::go(shared_ptr<IGeom>& ig, shared_pt
 		if (scene->trackEnergy) scene->energy->add(phys.history.stored_energy(), "plastDissip", plastDissipIx, false);
 		return false;
 	}
-	if (!phys.law) phys.postLoad(phys);
+	if (!phys.law) return false; // constants refused by the Ip2 (which stopped the run)
 	const Body::id_t id1 = I->getId1(), id2 = I->getId2();
 	const Body&      b1 = *Body::byId(id1, scene);
 	const Body&      b2 = *Body::byId(id2, scene);

@@ -78,16 +78,17 @@ public:
 	void postLoad(Ip2_FrictMat_FrictMat_PolyellMindlinPhys&);
 	virtual ~Ip2_FrictMat_FrictMat_PolyellMindlinPhys();
 	// clang-format off
-	YADE_CLASS_BASE_DOC_ATTRS_CTOR(Ip2_FrictMat_FrictMat_PolyellMindlinPhys,IPhysFunctor,"Creates the :yref:`PolyellMindlinPhys` of two :yref:`FrictMat` bodies: $E^*$ and $G^*$ from their Young's moduli and Poisson's ratios, $\\mu$ the smaller friction, and the damping ratio that gives a binary Hertz collision the coefficient of :yref:`restitution<Ip2_FrictMat_FrictMat_PolyellMindlinPhys.restitution>` exactly (solved once from the dimensionless collision, Antypov & Elliott 2011), instead of the linear-spring formula of :yref:`Ip2_FrictMat_FrictMat_MindlinPhys.en`.",
+	YADE_CLASS_BASE_DOC_ATTRS_CTOR(Ip2_FrictMat_FrictMat_PolyellMindlinPhys,IPhysFunctor,"Creates the :yref:`PolyellMindlinPhys` of two :yref:`FrictMat` bodies (materials giving no valid constants, e.g. a Young's modulus <= 0, stop the run with an error naming them): $E^*$ and $G^*$ from their Young's moduli and Poisson's ratios, $\\mu$ the smaller friction, and the damping ratio that gives a binary Hertz collision the coefficient of :yref:`restitution<Ip2_FrictMat_FrictMat_PolyellMindlinPhys.restitution>` exactly (solved once from the dimensionless collision, Antypov & Elliott 2011), instead of the linear-spring formula of :yref:`Ip2_FrictMat_FrictMat_MindlinPhys.en`.",
 		((Real,restitution,polyell::Material().restitution,Attr::triggerPostLoad,"Normal coefficient of restitution of a binary collision, in (0, 1] (-)."))
 		((Real,dampingRatio,NaN,(Attr::readonly|Attr::noSave),"Damping ratio $\\zeta$ that gives :yref:`restitution<Ip2_FrictMat_FrictMat_PolyellMindlinPhys.restitution>` (derived)."))
-		((Real,rollingFriction,polyell::Material().rolling_friction,,"Rolling resistance coefficient $\\mu_r$ (-): the rolling couple is capped at $\\mu_r R_r F_n$; 0: off."))
-		((Real,rollingDamping,polyell::Material().rolling_damping,,"Rolling dashpot as a fraction of critical (-); only with rollingFriction > 0."))
+		((Real,rollingFriction,polyell::Material().rolling_friction,Attr::triggerPostLoad,"Rolling resistance coefficient $\\mu_r$ (-): the rolling couple is capped at $\\mu_r R_r F_n$; 0: off."))
+		((Real,rollingDamping,polyell::Material().rolling_damping,Attr::triggerPostLoad,"Rolling dashpot as a fraction of critical (-); only with rollingFriction > 0."))
 		,
 		/*ctor*/ postLoad(*this);
 	);
 	// clang-format on
 	FUNCTOR2D(FrictMat, FrictMat);
+	DECLARE_LOGGER;
 };
 REGISTER_SERIALIZABLE(Ip2_FrictMat_FrictMat_PolyellMindlinPhys);
 

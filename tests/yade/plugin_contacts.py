@@ -137,6 +137,26 @@ big = a * a / bb
 t.close(i.geom.refR2 if i.id1 == 1 else i.geom.refR1, big, 1e-9, "oblate top: Gaussian radius a^2/b")
 t.close(i.phys.normalForce.norm(), t.hertz_force(depth, big * rs / (big + rs)), 1e-9,
         "YADE Sphere on a PolyEllipsoid: Hertz force")
+# ---------------------------------------------------------------------- bad constants
+try:
+    wrapper.Ip2_FrictMat_FrictMat_PolyellMindlinPhys(rollingFriction=-0.1)
+    t.check(False, "negative rollingFriction refused")
+except ValueError as e:
+    t.check("rollingFriction" in str(e), f"negative rollingFriction refused by name: {e}")
+try:
+    wrapper.Ip2_FrictMat_FrictMat_PolyellMindlinPhys(restitution=1.5)
+    t.check(False, "restitution 1.5 refused")
+except ValueError as e:
+    t.check("restitution" in str(e) and "1.5" in str(e), f"restitution 1.5 refused by name: {e}")
+O = t.reset(young=0.0)  # no Hertz contact: the run stops (an exception would abort yade)
+O.bodies.append(pe.body([0.1] * 6, (0, 0, 0), fixed=True))
+O.bodies.append(pe.body([0.1] * 6, (0.19, 0, 0), fixed=True))
+O.engines = pe.engines(gravity=(0, 0, 0))
+O.dt = 1e-4
+O.run(100, True)
+t.check(O.iter < 5 and O.interactions.countReal() == 0 and O.forces.f(1).norm() == 0,
+        f"a material with E = 0 stops the run at iteration {O.iter} without a force")
+
 # ---------------------------------------------------------------------- periodic cell
 # Two prolates side by side across the cell's x boundary (equators touching, R* = a/2): the
 # force is Hertz's, equal and opposite, along x, without torque. Offset along their axes, the
