@@ -18,9 +18,9 @@ include(cpp/metrics/tests.cmake)
 
 if(POLYELL_BUILD_PYTHON)
   # yade started by the tests loads the plugin of this build tree (pkg/yade/CMakeLists.txt).
-  set(_yade_env "")
+  set(_yade_env "POLYELL_YADE_PLUGIN=OFF")
   if(POLYELL_YADE_BUILT)
-    set(_yade_env "YADE_PREFIX=${POLYELL_YADE_PREFIX}")
+    set(_yade_env "POLYELL_YADE_PLUGIN=ON;YADE_PREFIX=${POLYELL_YADE_PREFIX}")
   endif()
   # pytest exits 5 when it collects nothing: that is reported as skipped, not passed.
   add_test(NAME pytest

@@ -441,18 +441,18 @@ def time_yade_native(start, steps, budget, cells=None):
     O = _reset()
     m = start["mat"]
     n = len(start["semi"])
-    kw = {}
+    kw = dict(representation="yade-sphere")
     if cells is not None:
         h_nodes = surface_nodes(__import__("polyell").PolyEllipsoid(start["semi"][0]),
                                 float(min(start["semi"][0])) / cells)
-        kw = dict(grid_cells=cells, surface_nodes=h_nodes)
+        kw = dict(representation="level-set", grid_cells=cells, surface_nodes=h_nodes)
     sc = native.deposition(start["semi"], start["pos"], start["ori"], container=(start["lo"], start["hi"]),
                            density=m.density, young=m.young, poisson=m.poisson, friction=m.friction,
                            restitution=m.restitution, max_iterations=10 ** 9, check_period=10 ** 8,
                            quiet=True, **kw)
     sc.max_speed = -1.0
     r = _yade_row(*_run_budget(steps, budget), n)
-    r.update(dt=float(O.dt), walls=len(sc.wall_ids), **({"surface_nodes": kw["surface_nodes"]} if kw else {}))
+    r.update(dt=float(O.dt), walls=len(sc.wall_ids), **({"surface_nodes": kw["surface_nodes"]} if cells else {}))
     return r
 
 

@@ -14,7 +14,11 @@ import pytest
 from polyell import io
 
 YADE = shutil.which("yade")
-pytestmark = pytest.mark.skipif(YADE is None, reason="yade is not installed")
+# ctest says whether the build has polyell's YADE plugin (the scripts' bodies are its
+# PolyEllipsoid); cmake printed why when it skipped it.
+pytestmark = [pytest.mark.skipif(YADE is None, reason="yade is not installed"),
+              pytest.mark.skipif(os.environ.get("POLYELL_YADE_PLUGIN") == "OFF",
+                                 reason="polyell's YADE plugin is not built (see cmake's output)")]
 
 SOURCE = os.environ.get("POLYELL_SOURCE_DIR") or os.path.dirname(os.path.dirname(
     os.path.dirname(os.path.abspath(__file__))))

@@ -18,7 +18,11 @@ import pytest
 from polyell import PolyEllipsoid, io
 
 YADE = shutil.which("yade")
-pytestmark = pytest.mark.skipif(YADE is None, reason="yade is not installed")
+# ctest says whether the build has polyell's YADE plugin (the scripts' bodies are its
+# PolyEllipsoid); cmake printed why when it skipped it.
+pytestmark = [pytest.mark.skipif(YADE is None, reason="yade is not installed"),
+              pytest.mark.skipif(os.environ.get("POLYELL_YADE_PLUGIN") == "OFF",
+                                 reason="polyell's YADE plugin is not built (see cmake's output)")]
 
 SOURCE = os.environ.get("POLYELL_SOURCE_DIR") or os.path.dirname(os.path.dirname(
     os.path.dirname(os.path.abspath(__file__))))
@@ -145,10 +149,11 @@ def test_deposit_yade_engine_spheres(tmp_path):
     assert summary["engine_details"]["bodies"] == "PolyEllipsoid"
 
 
-# Grains rock and roll for long without rolling resistance (as in polyell's engine):
-# prolates with polyell's law and mu_r = 0.1 in YADE's loop; carrots with YADE's Mindlin.
+# Grains rock and roll for long without rolling resistance or damping (as in polyell's
+# engine; whether 12 of them rest within the cap is chaotic): prolates with polyell's law and
+# mu_r = 0.1 in YADE's loop, carrots with YADE's Mindlin and local damping.
 @pytest.mark.parametrize("shape,law,extra", [("prolate", "polyell", ("--rolling-friction", 0.1)),
-                                             ("carrot", "yade", ())])
+                                             ("carrot", "yade", ("--local-damping", 0.2))])
 def test_deposit_yade_engine_poly_ellipsoids(tmp_path, shape, law, extra):
     proc = yade(os.path.join(SCRIPTS, "deposit.py"), "--engine", "yade", "--shape", shape,
                 "--law", law, "--n", 12, "--seed", 3, "--out", tmp_path, "--no-vtk", "--quiet",

@@ -61,9 +61,12 @@ def body(semi_axes, center, orientation=(1.0, 0.0, 0.0, 0.0), material=None, fix
     Mass = density x volume, State.inertia = density x principal moments, State.ori = the
     principal frame -> world, aspherical. fixed: all six DOFs blocked. ValueError names a bad
     value."""
-    from yade import utils, wrapper  # noqa: PLC0415
+    from yade import utils  # noqa: PLC0415
     from yade.minieigenHP import Vector6  # noqa: PLC0415
 
+    from polyell.yade_bridge.plugin import require_plugin  # noqa: PLC0415
+
+    wrapper = require_plugin()
     a = _finite("semi_axes", semi_axes, (6,))
     c = _finite("center", center, (3,))
     q = _finite("orientation", orientation, (4,))
