@@ -26,8 +26,10 @@ the run goes on):
   rolling   rolling resistance mu_r = 0, 0.05, 0.1 on the shapes section's deposits: steps and
             seconds to rest (or the step cap), packing fraction
   yade_loop the YADE plugin in YADE's own loop: deposits from polyell's start to rest (polyell's
-            engine vs YADE's loop, packing fractions), the cost in the settled bed against YADE's
-            own spheres, and a rocking prolate (stiffness of YADE's Mindlin vs polyell's law)
+            engine vs YADE's loop vs YADE's spheres, packing fractions) and a rocking prolate
+            (stiffness of YADE's Mindlin vs polyell's law)
+  yade_bed  the cost of a step in each shape's bed: polyell's engine, YADE's loop on
+            PolyEllipsoid bodies, YADE's own spheres
 Outputs: OUT/results.json, OUT/*.png, OUT/summary.md. Default run: about 20 minutes.
 """
 from __future__ import annotations
@@ -625,70 +627,52 @@ def _yade_loop_row(y, semi, lo, hi, **labels):
     return y
 
 
+def _polyell_deposit(shape, ctx, mat):
+    """(semi-axes, start centroids, start orientations, first dt, deposited scene, reason, wall)
+    of the shape's n-particle deposit in polyell's engine (shared with the shapes section)."""
+    n = ctx.n_shapes
+    semi = polyell.assembly(shape, n, seed=ctx.seed)
+    width = container_width(semi)
+    start = _core.deposition_scene(semi, mat, width, ctx.seed, threads=1)
+    if (shape, n) not in DEPOSITS:
+        scene, _, reason, wall = deposit(semi, ctx.seed, mat, width, threads=1, max_steps=ctx.dem_cap)
+        DEPOSITS[(shape, n)] = (scene, reason, wall)
+    scene, reason, wall = DEPOSITS[(shape, n)]
+    return semi, start.positions.copy(), start.orientations.copy(), float(start.dt), scene, reason, wall
+
+
 def section_yade_loop(ctx):
-    """polyell's YADE plugin in YADE's own loop (issue 14), each shape's n-particle assembly:
-    (a) the deposit from polyell's column start to rest (same container, material, first time
-    step, rest test and step cap; the bodies get polyell's leap-frog start) in polyell's engine
-    and in YADE's loop with polyell's law (and YADE's Mindlin for prolates): steps, us per
-    particle-step, interior packing fraction; (b) the cost in the settled bed: a fixed number of
-    steps from polyell's rest state in polyell's engine, in YADE's loop (PolyEllipsoid bodies),
-    and for spheres with YADE's own Sphere bodies and Hertz-Mindlin, the reference unit.
-    Everything on one thread. Then a rocking prolate: the normal stiffness of each law against
-    Hertz with the local curvature (bench/peers/yade_rolling.py)."""
+    """polyell's YADE plugin in YADE's own loop (issue 14): each shape's n-particle deposit from
+    polyell's column start to rest (same container, material, first time step, rest test and
+    step cap; the bodies get polyell's leap-frog start) in polyell's engine and in YADE's loop
+    with polyell's law (and YADE's Mindlin for prolates), and for spheres YADE's own Sphere
+    bodies: steps, us per particle-step, interior packing fraction. Then a rocking prolate: the
+    normal stiffness of each law against Hertz with the local curvature
+    (bench/peers/yade_rolling.py). One thread."""
     if not yade_available():
         raise RuntimeError("yade is not installed")
-    rows = []
-    n, mat, steps = ctx.n_shapes, _core.Material(), ctx.bed_steps
+    rows, mat = [], _core.Material()
     with tempfile.TemporaryDirectory() as tmp:
         for shape in SHAPES:
-            semi = polyell.assembly(shape, n, seed=ctx.seed)
-            width = container_width(semi)
-            start = _core.deposition_scene(semi, mat, width, ctx.seed, threads=1)
-            x0, q0, dt0 = start.positions.copy(), start.orientations.copy(), float(start.dt)
-            if (shape, n) in DEPOSITS:
-                scene, reason, wall = DEPOSITS[(shape, n)]
-            else:
-                scene, _, reason, wall = deposit(semi, ctx.seed, mat, width, threads=1, max_steps=ctx.dem_cap)
-                DEPOSITS[(shape, n)] = (scene, reason, wall)
+            semi, x0, q0, dt0, scene, reason, wall = _polyell_deposit(shape, ctx, mat)
+            n = len(semi)
             lo, hi = container_bounds(scene)
             rows.append({"part": "deposit", "engine": "polyell", "shape": shape, "n": n,
                          "steps": scene.iteration, "wall_seconds": wall, "stop_reason": reason,
                          "us_per_particle_step": 1e6 * wall / (scene.iteration * n), "dt": dt0,
                          "packing_fraction": _interior_phi_or_none((semi, scene.positions, scene.orientations), lo, hi)})
-            laws = ("polyell", "yade") if shape == "prolate" else ("polyell",)
-            for law in laws:
+            runs = [("polyell", "polyell")] + ([("polyell", "yade")] if shape == "prolate" else []) + (
+                [("yade-sphere", "yade")] if shape == "sphere" else [])
+            for representation, law in runs:
+                engine = ("yade Sphere, Hertz-Mindlin" if representation == "yade-sphere"
+                          else f"yade loop, {law} law")
                 try:
                     y = run_yade_peer(_yade_loop_payload(semi, x0, q0, lo, hi, mat, dt0, max_steps=ctx.dem_cap,
-                                                         representation="polyell", law=law, start_kick=1),
+                                                         representation=representation, law=law, start_kick=1),
                                       tmp, timeout=ctx.peer_timeout)
-                    rows.append(_yade_loop_row(y, semi, lo, hi, part="deposit", engine=f"yade loop, {law} law",
-                                               shape=shape))
+                    rows.append(_yade_loop_row(y, semi, lo, hi, part="deposit", engine=engine, shape=shape))
                 except Exception as e:  # noqa: BLE001
-                    rows.append({"part": "deposit", "engine": f"yade loop, {law} law", "shape": shape,
-                                 "error": str(e)[-800:]})
-            # (b) the settled bed
-            bx, bq = scene.positions.copy(), scene.orientations.copy()
-            bed = _core.DemScene(semi, bx, bq, mat, scene.container, threads=1)
-            bed.step(5)
-            _, wall = timed(bed.step, steps)
-            rows.append({"part": "bed", "engine": "polyell", "shape": shape, "n": n, "steps": steps,
-                         "us_per_particle_step": 1e6 * wall / (steps * n),
-                         "contacts_per_particle": len(bed.contacts()["i"]) / n})
-            kinds = [("yade loop, PolyEllipsoid", "polyell")] + (
-                [("yade Sphere, Hertz-Mindlin", "yade-sphere")] if shape == "sphere" else [])
-            for engine, representation in kinds:
-                try:
-                    y = run_yade_peer(_yade_loop_payload(semi, bx, bq, lo, hi, mat, float(bed.dt), max_steps=steps,
-                                                         fixed_steps=steps, representation=representation),
-                                      tmp, timeout=ctx.peer_timeout)
-                    rows.append(_yade_loop_row(y, semi, lo, hi, part="bed", engine=engine, shape=shape))
-                except Exception as e:  # noqa: BLE001
-                    rows.append({"part": "bed", "engine": engine, "shape": shape, "error": str(e)[-800:]})
-        unit = next((r["us_per_particle_step"] for r in rows if r.get("engine") == "yade Sphere, Hertz-Mindlin"
-                     and "us_per_particle_step" in r), None)
-        for r in rows:
-            if r.get("part") == "bed" and unit and "us_per_particle_step" in r:
-                r["relative_to_yade_spheres"] = r["us_per_particle_step"] / unit
+                    rows.append({"part": "deposit", "engine": engine, "shape": shape, "error": str(e)[-800:]})
         dst = os.path.join(tmp, "rolling.json")
         proc = subprocess.run(["yade", "-n", "-j", "1", "-x", os.path.join(HERE, "peers", "yade_rolling.py"), dst],
                               capture_output=True, text=True, timeout=ctx.peer_timeout, cwd=tmp,
@@ -701,12 +685,60 @@ def section_yade_loop(ctx):
     return rows
 
 
+def section_yade_bed(ctx):
+    """The cost of a step in each shape's bed, polyell's engine vs YADE's loop (issue 14): from the
+    state polyell's deposit ended in (at rest or at the step cap), ctx.bed_warmup steps, then
+    ctx.bed_steps timed, in polyell's engine, in YADE's loop on PolyEllipsoid bodies (polyell's
+    law) and, for spheres, with YADE's own Sphere bodies and Hertz-Mindlin: the reference unit.
+    The three are interleaved ctx.bed_repeats times and the median kept (this machine drifts).
+    One thread."""
+    if not yade_available():
+        raise RuntimeError("yade is not installed")
+    rows, mat, steps = [], _core.Material(), ctx.bed_steps
+    with tempfile.TemporaryDirectory() as tmp:
+        for shape in SHAPES:
+            semi, _, _, _, scene, _, _ = _polyell_deposit(shape, ctx, mat)
+            n = len(semi)
+            lo, hi = container_bounds(scene)
+            bx, bq = scene.positions.copy(), scene.orientations.copy()
+            kinds = [("yade loop, PolyEllipsoid", "polyell")] + (
+                [("yade Sphere, Hertz-Mindlin", "yade-sphere")] if shape == "sphere" else [])
+            times = {"polyell": []}
+            for engine, _ in kinds:
+                times[engine] = []
+            extra = {}
+            for _ in range(ctx.bed_repeats):
+                bed = _core.DemScene(semi, bx, bq, mat, scene.container, threads=1)
+                bed.step(ctx.bed_warmup)
+                _, wall = timed(bed.step, steps)
+                times["polyell"].append(1e6 * wall / (steps * n))
+                extra["polyell"] = {"contacts_per_particle": len(bed.contacts()["i"]) / n}
+                for engine, representation in kinds:
+                    y = run_yade_peer(_yade_loop_payload(semi, bx, bq, lo, hi, mat, float(bed.dt), max_steps=steps,
+                                                         fixed_steps=steps, warmup_steps=ctx.bed_warmup,
+                                                         representation=representation),
+                                      tmp, timeout=ctx.peer_timeout)
+                    times[engine].append(y["us_per_particle_step"])
+                    extra[engine] = {"contacts_per_particle": y["contacts_per_particle"],
+                                     "max_speed": y["max_speed"]}
+            for engine, t in times.items():
+                rows.append({"shape": shape, "engine": engine, "n": n, "steps": steps,
+                             "us_per_particle_step": float(np.median(t)), "runs": t, **extra[engine]})
+    unit = next(r["us_per_particle_step"] for r in rows if r["engine"] == "yade Sphere, Hertz-Mindlin")
+    for r in rows:
+        r["relative_to_yade_spheres"] = r["us_per_particle_step"] / unit
+        r["relative_to_polyell"] = r["us_per_particle_step"] / next(
+            q["us_per_particle_step"] for q in rows if q["shape"] == r["shape"] and q["engine"] == "polyell")
+    return rows
+
+
 SECTIONS["yade_loop"] = section_yade_loop
+SECTIONS["yade_bed"] = section_yade_bed
 
 
 def _summary_yade_loop(results):
     rows = results.get("yade_loop", {}).get("rows", [])
-    if not rows:
+    if not rows and not results.get("yade_bed", {}).get("rows"):
         return ""
     lines = ["## yade_loop: deposits from the same start (polyell's engine vs YADE's loop)", "",
              "| shape | engine | steps | stop | µs/particle-step | φ (interior) |", "|---|---|---|---|---|---|"]
@@ -715,18 +747,21 @@ def _summary_yade_loop(results):
             phi = r.get("packing_fraction")
             lines.append(f"| {r['shape']} | {r['engine']} | {r.get('steps', '')} | {r.get('stop_reason', r.get('error', ''))} | "
                          f"{_fmt(r.get('us_per_particle_step'))} | {_fmt(phi[0]) if phi else ''} |")
-    lines += ["", "## yade_loop: cost in the settled bed", "",
-              "| shape | engine | µs/particle-step | × YADE spheres | contacts/particle |", "|---|---|---|---|---|"]
-    for r in rows:
-        if r.get("part") == "bed":
-            lines.append(f"| {r['shape']} | {r['engine']} | {_fmt(r.get('us_per_particle_step'))} | "
-                         f"{_fmt(r.get('relative_to_yade_spheres'))} | {_fmt(r.get('contacts_per_particle'))} |")
     lines += ["", "## yade_loop: rocking prolate, |k_n / k_Hertz(local R) - 1|", "",
               "| law | max | mean | tilt ° | R range (m) |", "|---|---|---|---|---|"]
     for r in rows:
         if r.get("part") == "rocking prolate" and "law" in r:
             lines.append(f"| {r['law']} | {_fmt(r['max_stiffness_error'])} | {_fmt(r['mean_stiffness_error'])} | "
                          f"{_fmt(r['max_tilt_deg'])} | {_fmt(r['radius_min'])}–{_fmt(r['radius_max'])} |")
+    bed = results.get("yade_bed", {}).get("rows", [])
+    if bed:
+        lines += ["", "## yade_bed: cost of a step in the bed (median of interleaved runs)", "",
+                  "| shape | engine | µs/particle-step | × YADE spheres | × polyell | contacts/particle |",
+                  "|---|---|---|---|---|---|"]
+        for r in bed:
+            lines.append(f"| {r['shape']} | {r['engine']} | {_fmt(r.get('us_per_particle_step'))} | "
+                         f"{_fmt(r.get('relative_to_yade_spheres'))} | {_fmt(r.get('relative_to_polyell'))} | "
+                         f"{_fmt(r.get('contacts_per_particle'))} |")
     return "\n".join(lines) + "\n"
 
 
@@ -829,6 +864,8 @@ class Context:
         self.scaling_steps = 50 if quick else 200
         self.peer_timeout = 600 if quick else 3600
         self.bed_steps = 200 if quick else 1000
+        self.bed_warmup = 20
+        self.bed_repeats = 1 if quick else 3
 
 
 def main(argv=None):

@@ -49,6 +49,9 @@ def main(argv):
             O.bodies[int(i)].state.vel = (0.0, 0.0, 9.81 * O.dt / 2)
     if fixed_steps:
         sc.max_speed = -1.0  # never at rest: run exactly the fixed number of steps
+    warmup = int(d["warmup_steps"]) if "warmup_steps" in d else 0
+    for _ in range(warmup):  # not timed: the collider's first sort, the cold queries
+        O.step()
     t0 = time.perf_counter()
     if fixed_steps:
         # O.step() in a loop: O.run(k, True) returns on a ~40 ms poll, which dominates short runs.
@@ -58,7 +61,7 @@ def main(argv):
         O.run(int(d["max_steps"]), True)
     wall = time.perf_counter() - t0
     pos, ori, vel, _ = sc.state()
-    steps = int(O.iter)
+    steps = int(O.iter) - warmup
     out = {
         "n": n, "steps": steps, "wall_seconds": wall, "dt": O.dt,
         "us_per_particle_step": 1e6 * wall / max(steps * n, 1),

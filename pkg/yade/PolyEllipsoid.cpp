@@ -162,9 +162,11 @@ void Bo1_PolyEllipsoid_Aabb::go(const shared_ptr<Shape>& cm, shared_ptr<Bound>& 
 		box.cosHalfAllowance  = -1;
 		return;
 	}
-	if (body && body->intrs.empty()) {
-		// A body with no interaction is checked by no geometry functor while it turns: its box
-		// is the bounding sphere's, which holds it in any orientation, until one appears.
+	if (body && body->intrs.empty() && body->state->angVel.squaredNorm() > 0) {
+		// A turning body with no interaction is checked by no geometry functor (in a scene
+		// without interactions none runs): its box is the bounding sphere's, which holds it in
+		// any orientation, until an interaction appears. (A body at rest starts turning only
+		// through a contact, i.e. an interaction, or a torque applied by the user.)
 		const Vector3r centre = scene->isPeriodic ? Vector3r(scene->cell->unshearPt(pos)) : pos;
 		box.min               = centre - Vector3r::Constant(pe.boundingRadius);
 		box.max               = centre + Vector3r::Constant(pe.boundingRadius);
