@@ -46,6 +46,9 @@ if(POLYELL_BUILD_PYTHON)
              COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/yade/plugin_guard.py
                      ${POLYELL_YADE_BUILD_PLUGIN_DIR} ${POLYELL_YADE_LIBDIR})
     set_tests_properties(yade_plugin_guard PROPERTIES TIMEOUT 600)
+    add_test(NAME yade_plugin_version_skip
+             COMMAND ${CMAKE_COMMAND} -DSOURCE_DIR=${CMAKE_SOURCE_DIR}
+                     -DBUILD_DIR=${CMAKE_BINARY_DIR}/version-skip -P ${CMAKE_CURRENT_SOURCE_DIR}/yade/plugin_version_skip.cmake)
     find_program(POLYELL_XVFB_RUN xvfb-run)
     if(POLYELL_YADE_GL AND POLYELL_XVFB_RUN)
       add_test(NAME yade_plugin_snapshot

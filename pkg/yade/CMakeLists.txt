@@ -22,7 +22,7 @@ set(POLYELL_YADE_PLUGIN_DIR "${POLYELL_YADE_LIBDIR}/polyell" CACHE PATH
     "Where cmake --install puts the plugin (a folder under yade's libDir)")
 
 function(polyell_yade_skip why)
-  message(STATUS "polyell: YADE plugin skipped: ${why}; the rest of polyell builds as usual")
+  message(STATUS "polyell: YADE plugin skipped (the rest of polyell builds as usual): ${why}")
 endfunction()
 
 # Read by tests/ (which registers the plugin's tests only when it is built).
