@@ -59,8 +59,8 @@ def body(semi_axes, center, orientation=(1.0, 0.0, 0.0, 0.0), material=None, fix
     orientation: unit quaternion (w, x, y, z), shape frame -> world; material: a YADE Material,
     its label or id (None: the last one in O.materials, else yade.utils.defaultMaterial()).
     Mass = density x volume, State.inertia = density x principal moments, State.ori = the
-    principal frame -> world, aspherical. fixed: all six DOFs blocked. ValueError names a bad
-    value."""
+    principal frame -> world, aspherical unless a sphere. fixed: all six DOFs blocked. ValueError
+    names a bad value."""
     from yade import utils  # noqa: PLC0415
     from yade.minieigenHP import Vector6  # noqa: PLC0415
 
@@ -81,7 +81,7 @@ def body(semi_axes, center, orientation=(1.0, 0.0, 0.0, 0.0), material=None, fix
     utils._commonBodySetup(b, shape.volume, shape.principalInertia,
                            -1 if material is None else material, pos=frames.to_vector3(c),
                            fixed=fixed)
-    b.aspherical = True
+    b.aspherical = bool(np.ptp(a) > 0)  # a sphere's rotation needs no aspherical integrator
     q_p = frames.from_quaternions([shape.principalOri])[0]  # principal -> shape
     b.state.ori = b.state.refOri = frames.to_quaternion(frames.quat_mul(q / nq, q_p))
     return b
