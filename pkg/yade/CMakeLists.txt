@@ -123,7 +123,7 @@ add_library(polyell_guard SHARED guard.cpp)
 target_compile_features(polyell_guard PRIVATE cxx_std_17)
 target_link_libraries(polyell_guard PRIVATE polyell_warnings ${CMAKE_DL_LIBS})
 
-add_library(polyell_yade SHARED PolyEllipsoid.cpp PolyellMindlin.cpp)
+add_library(polyell_yade SHARED PolyEllipsoid.cpp PolyellMindlin.cpp PolyEllipsoidMC.cpp)
 target_link_libraries(polyell_yade PRIVATE polyell_core polyell_yade_flags)
 set_target_properties(polyell_yade PROPERTIES PREFIX "")
 set(_targets polyell_guard polyell_yade)

@@ -1,0 +1,240 @@
+// SPDX-License-Identifier: MIT
+#include "PolyEllipsoidMC.hpp"
+
+#include <core/Scene.hpp>
+#include <pkg/common/Sphere.hpp>
+
+#include <cstdint>
+#include <cstring>
+#include <limits>
+#include <stdexcept>
+
+#include "PolyEllipsoid.hpp"
+#include "yade/convert.hpp"
+
+namespace yade {
+
+using polyell::yade_bridge::toEigen;
+using polyell::yade_bridge::toPolyell;
+
+CREATE_LOGGER(PolyEllipsoidMC);
+
+PolyEllipsoidMC::~PolyEllipsoidMC() { }
+
+polyell::McOptions PolyEllipsoidMC::options() const
+{
+	const std::string name = "PolyEllipsoidMC: ";
+	try {
+		if (stepsPerIteration < 1) throw std::invalid_argument("stepsPerIteration must be >= 1, got " + std::to_string(stepsPerIteration));
+		polyell::McOptions o;
+		o.boundary          = scene->isPeriodic ? polyell::McBoundary::Periodic : polyell::McBoundary::Walls;
+		o.weight            = polyell::parse_weight(weight);
+		o.combine           = polyell::parse_combine(combine);
+		o.update            = polyell::parse_update(update);
+		o.rotation          = rotation;
+		o.growth.kind       = polyell::parse_growth(growth);
+		o.growth.rate       = growthRate;
+		o.growth.window     = growthWindow;
+		o.growth.progress   = growthProgress;
+		o.tolerance         = tolerance;
+		o.relaxation        = relaxation;
+		o.max_rotation      = maxRotation;
+		o.skin              = skin;
+		o.max_skin          = maxSkin;
+		o.contact.tolerance = kernelTolerance;
+		o.threads           = threads;
+		polyell::validate(o);
+		return o;
+	} catch (const std::invalid_argument& e) {
+		throw std::invalid_argument(name + e.what());
+	}
+}
+
+namespace {
+
+	// One relaxed body in the relaxation's terms: semi-axes, centroid, shape -> world; false
+	// for a body the relaxation does not take (not dynamic, or neither PolyEllipsoid nor Sphere).
+	bool particle(const Body& b, std::array<double, 6>& semi, polyell::Vec3& centroid, polyell::Quat& q)
+	{
+		if (!b.shape || !b.isDynamic()) return false;
+		centroid = toPolyell(b.state->pos);
+		if (b.shape->getClassIndex() == PolyEllipsoid::getClassIndexStatic()) {
+			const auto& s = static_cast<const PolyEllipsoid&>(*b.shape);
+			semi          = s.core.semi_axes();
+			q             = toPolyell(Quaternionr(b.state->ori * s.principalOri.conjugate()));
+			return true;
+		}
+		if (b.shape->getClassIndex() == Sphere::getClassIndexStatic()) {
+			semi.fill(static_cast<const Sphere&>(*b.shape).radius);
+			q = toPolyell(b.state->ori);
+			return true;
+		}
+		return false;
+	}
+
+	// The snapshot is binary; a scene may be saved as XML, so it is kept as base64 (RFC 4648).
+	const char kBase64[] = "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
+
+	std::string toBase64(const std::string& bytes)
+	{
+		std::string out;
+		out.reserve(4 * ((bytes.size() + 2) / 3));
+		for (size_t i = 0; i < bytes.size(); i += 3) {
+			const size_t  n = std::min<size_t>(3, bytes.size() - i);
+			std::uint32_t v = 0;
+			for (size_t k = 0; k < 3; ++k)
+				v = (v << 8) | (k < n ? static_cast<unsigned char>(bytes[i + k]) : 0u);
+			for (size_t k = 0; k < 4; ++k)
+				out += k <= n ? kBase64[(v >> (18 - 6 * k)) & 63] : '=';
+		}
+		return out;
+	}
+
+	std::string fromBase64(const std::string& text)
+	{
+		if (text.size() % 4) throw std::invalid_argument("PolyEllipsoidMC.snapshot is not base64 (length " + std::to_string(text.size()) + ")");
+		std::string out;
+		out.reserve(text.size() / 4 * 3);
+		for (size_t i = 0; i < text.size(); i += 4) {
+			std::uint32_t v = 0;
+			int           pad = 0;
+			for (size_t k = 0; k < 4; ++k) {
+				const char  ch = text[i + k];
+				const char* p  = ch == '=' ? nullptr : std::strchr(kBase64, ch);
+				if (ch == '=') ++pad;
+				else if (!p || !ch)
+					throw std::invalid_argument("PolyEllipsoidMC.snapshot is not base64");
+				v = (v << 6) | (p ? std::uint32_t(p - kBase64) : 0u);
+			}
+			for (int k = 0; k < 3 - pad; ++k)
+				out += static_cast<char>((v >> (16 - 8 * k)) & 255);
+		}
+		return out;
+	}
+
+} // namespace
+
+void PolyEllipsoidMC::start()
+{
+	const polyell::McOptions               o = options();
+	std::vector<std::array<double, 6>>     semi;
+	std::vector<polyell::Vec3>             centroids;
+	std::vector<polyell::Quat>             orientations;
+	const bool                             resuming = !snapshot.empty();
+	std::array<double, 6>                  a;
+	polyell::Vec3                          c;
+	polyell::Quat                          q;
+	if (resuming) {
+		for (Body::id_t id : bodyIds) {
+			const shared_ptr<Body>& b = Body::byId(id, scene);
+			if (!b || !particle(*b, a, c, q))
+				throw std::runtime_error("PolyEllipsoidMC: body " + std::to_string(id) + " of the saved relaxation is gone or no longer a dynamic PolyEllipsoid or Sphere; call reset() to start anew");
+			semi.push_back(a);
+			centroids.push_back(c);
+			orientations.push_back(q);
+		}
+	} else {
+		bodyIds.clear();
+		for (const auto& b : *scene->bodies) {
+			if (!b || !particle(*b, a, c, q)) continue;
+			bodyIds.push_back(b->id);
+			semi.push_back(a);
+			centroids.push_back(c);
+			orientations.push_back(q);
+		}
+	}
+	if (semi.empty()) throw std::runtime_error("PolyEllipsoidMC: O.bodies has no dynamic PolyEllipsoid or Sphere body to relax");
+	polyell::Vec3 lo, size;
+	if (scene->isPeriodic) {
+		if (scene->cell->hasShear()) throw std::runtime_error("PolyEllipsoidMC: the periodic cell must be a box (no shear); use O.cell.setBox()");
+		size = toPolyell(scene->cell->getSize());
+	} else if (boxMin.allFinite() && boxMax.allFinite()) {
+		lo   = toPolyell(boxMin);
+		size = toPolyell(Vector3r(boxMax - boxMin));
+	} else {
+		// The particles' exact bounding box.
+		polyell::Vec3 hi;
+		for (int k = 0; k < 3; ++k) {
+			lo[k] = std::numeric_limits<double>::infinity();
+			hi[k] = -lo[k];
+		}
+		for (size_t i = 0; i < semi.size(); ++i) {
+			const polyell::PolyEllipsoid s(semi[i]);
+			const polyell::Mat3          r   = orientations[i].to_matrix();
+			const polyell::Aabb          box = s.aabb(centroids[i] - r * s.centroid(), r);
+			for (int k = 0; k < 3; ++k) {
+				lo[k] = std::min(lo[k], box.lo[k]);
+				hi[k] = std::max(hi[k], box.hi[k]);
+			}
+		}
+		size = hi - lo;
+	}
+	try {
+		mc = std::make_shared<polyell::MonteCarloPacking>(semi, centroids, orientations, lo, size, o);
+		if (resuming) mc->load_state(fromBase64(snapshot));
+	} catch (const std::invalid_argument& e) {
+		mc.reset();
+		throw std::invalid_argument(std::string("PolyEllipsoidMC: ") + e.what());
+	}
+	snapshot.clear();
+}
+
+void PolyEllipsoidMC::writeBack()
+{
+	const std::vector<polyell::Vec3> pos = mc->positions();
+	const std::vector<polyell::Quat> ori = mc->orientations();
+	for (size_t k = 0; k < bodyIds.size(); ++k) {
+		State&            st = *Body::byId(bodyIds[k], scene)->state;
+		const Quaternionr qs(ori[k].w, ori[k].x, ori[k].y, ori[k].z);
+		const Shape&      shape = *Body::byId(bodyIds[k], scene)->shape;
+		st.pos                  = toEigen(pos[k]);
+		st.ori                  = shape.getClassIndex() == PolyEllipsoid::getClassIndexStatic()
+		                       ? Quaternionr(qs * static_cast<const PolyEllipsoid&>(shape).principalOri).normalized()
+		                       : qs;
+		st.vel = st.angVel = st.angMom = Vector3r::Zero();
+	}
+	const polyell::Vec3 lo = mc->box_lo(), size = mc->box_size();
+	if (scene->isPeriodic) scene->cell->setBox(toEigen(size));
+	steps           = mc->steps();
+	converged       = mc->converged();
+	meanOverlap     = mc->mean_relative_overlap();
+	packingFraction = mc->packing_fraction();
+	domainMin       = toEigen(lo);
+	domainMax       = toEigen(lo + size);
+}
+
+void PolyEllipsoidMC::action()
+{
+	if (!mc) start();
+	if (!mc->converged()) mc->step(stepsPerIteration);
+	writeBack();
+	if (converged && stopWhenConverged) scene->stopAtIter = scene->iter + 1;
+}
+
+void PolyEllipsoidMC::preSave(PolyEllipsoidMC&)
+{
+	if (mc) snapshot = toBase64(mc->save_state());
+}
+
+void PolyEllipsoidMC::postLoad(PolyEllipsoidMC&)
+{
+	// Loaded (or built with keyword arguments): the relaxation is rebuilt from the bodies and the
+	// snapshot, if any, at the next step.
+	mc.reset();
+}
+
+void PolyEllipsoidMC::reset()
+{
+	mc.reset();
+	snapshot.clear();
+	bodyIds.clear();
+	steps       = 0;
+	converged   = false;
+	meanOverlap = packingFraction = NaN;
+}
+
+} // namespace yade
+
+namespace yade {
+YADE_PLUGIN((PolyEllipsoidMC));
+} // namespace yade

@@ -1,0 +1,112 @@
+# SPDX-License-Identifier: MIT
+"""PolyEllipsoidMC: polyell's Monte Carlo relaxation as a YADE GlobalEngine on O.bodies.
+
+    yade -n -x tests/yade/plugin_mc.py
+
+- 120 carrots in a periodic cell from MonteCarloPacking's own random start: the engine converges
+  in the steps polyell's MonteCarloPacking takes from that start (to 2 %), to its packing fraction
+  (to 1e-4), and the cell has grown with the relaxation's box; O.run() stops by itself;
+- a mixed scene (YADE Spheres and PolyEllipsoid prolates) in a box of hard walls ends inside
+  the grown box, below the tolerance;
+- O.save mid-run and O.load: the loaded scene ends bitwise as the original;
+- bad options are refused by name (a RuntimeError from O.run).
+"""
+import os
+import sys
+import tempfile
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(sys.argv[0])))
+import numpy as np  # noqa: E402
+import plugin_util as t  # noqa: E402
+
+import polyell  # noqa: E402
+import polyell.yade as pe  # noqa: E402
+from yade import utils, wrapper  # noqa: E402
+
+
+def poses(O, ids):
+    return np.array([np.r_[pe.centroid_pose(O.bodies[i])[0], pe.centroid_pose(O.bodies[i])[1]] for i in ids])
+
+
+# ---------------------------------------------------------------------- periodic carrots
+semi = polyell.assembly("carrot", 120, 3)
+start = polyell.MonteCarloPacking(semi, seed=3)
+x0, q0 = np.array(start.positions), np.array(start.orientations)
+size0 = np.array(start.box_size)
+ref = polyell.MonteCarloPacking(semi, positions=x0, orientations=q0, box_lo=start.box_lo, box_size=size0, seed=3)
+t.check(ref.run(), "MonteCarloPacking converges")
+O = t.reset()
+O.periodic = True
+O.cell.setBox(*size0)
+ids = [O.bodies.append(pe.body(semi[k], x0[k], q0[k])) for k in range(len(semi))]
+O.engines = [wrapper.PolyEllipsoidMC(stepsPerIteration=25)]
+O.run()
+O.wait()
+mc = O.engines[0]
+t.check(mc.converged and mc.meanOverlap < mc.tolerance, f"engine converged (eps {mc.meanOverlap:.3g})")
+# The bodies hold the start to rounding (State.ori = q (x) principalOri), which the relaxation's
+# many steps amplify: the same run, not bitwise the same.
+t.check(abs(mc.steps - ref.steps) <= 0.02 * ref.steps, f"engine steps {mc.steps} ~ MonteCarloPacking's {ref.steps}")
+t.close(mc.packingFraction, ref.packing_fraction, 1e-4, "engine packing fraction = MonteCarloPacking's")
+t.check(O.iter == -(-mc.steps // 25), f"O.run() stopped at convergence (iteration {O.iter})")
+t.check(np.allclose(list(O.cell.size), list(mc.domainMax), rtol=1e-12) and O.cell.size[0] > size0[0],
+        f"the cell grew with the relaxation's box: {size0[0]:.4g} -> {O.cell.size[0]:.4g} m")
+vol = sum(polyell.PolyEllipsoid(a).volume for a in semi)
+t.close(vol / np.prod(list(O.cell.size)), mc.packingFraction, 1e-12, "packing fraction = volume / cell volume")
+p = poses(O, ids)
+t.check(np.all(p[:, :3] >= 0) and np.all(p[:, :3] < np.array(list(O.cell.size))), "centroids wrapped into the cell")
+
+# ---------------------------------------------------------------------- walls, mixed
+O = t.reset()
+rng = np.random.default_rng(5)
+ids = []
+for k in range(60):
+    c = rng.uniform(0.15, 0.75, 3)
+    if k % 2:
+        ids.append(O.bodies.append(utils.sphere(c, 0.12)))
+    else:
+        q = rng.normal(size=4)
+        ids.append(O.bodies.append(pe.body([0.2, 0.2, 0.1, 0.1, 0.1, 0.1], c, q / np.linalg.norm(q))))
+O.bodies.append(utils.wall(0, axis=2, sense=1))  # not relaxed (not a PolyEllipsoid or Sphere)
+O.engines = [wrapper.PolyEllipsoidMC(boxMin=(0, 0, 0), boxMax=(0.9, 0.9, 0.9))]  # phi = 0.64 at the start
+O.run()
+O.wait()
+mc = O.engines[0]
+t.check(mc.converged and len(mc.bodyIds) == 60, f"walls: converged with the 60 particles ({len(mc.bodyIds)})")
+lo, hi = np.array(list(mc.domainMin)), np.array(list(mc.domainMax))
+centroids = np.array([list(O.bodies[i].state.pos) for i in ids])
+inside = bool(np.all(centroids > lo) and np.all(centroids < hi))
+t.check(inside and np.all(hi - lo > 0.9), f"walls: centroids inside the grown box {lo} - {hi} ({centroids.min(axis=0)} - {centroids.max(axis=0)})")
+t.check(mc.meanOverlap < mc.tolerance, f"walls: eps {mc.meanOverlap:.3g} below the tolerance")
+
+# ---------------------------------------------------------------------- O.save / O.load
+O = t.reset()
+O.periodic = True
+O.cell.setBox(*size0)
+ids = [O.bodies.append(pe.body(semi[k], x0[k], q0[k])) for k in range(len(semi))]
+O.engines = [wrapper.PolyEllipsoidMC(stepsPerIteration=20, threads=1)]
+O.run(3, True)
+path = os.path.join(tempfile.mkdtemp(), "mc.yade.gz")
+O.save(path)
+O.run()
+O.wait()
+end, steps = poses(O, ids), O.engines[0].steps
+O.load(path)
+t.check(O.engines[0].steps == 0 and len(O.engines[0].bodyIds) == len(semi), "O.load: the engine and its bodies")
+O.run()
+O.wait()
+t.check(O.engines[0].steps == steps and np.array_equal(poses(O, ids), end),
+        f"O.load: the loaded relaxation ends bitwise as the original ({steps} steps)")
+
+# ---------------------------------------------------------------------- bad options
+for attr, value, named in (("growth", "bogus", "bogus"), ("tolerance", -1.0, "tolerance"),
+                           ("stepsPerIteration", 0, "stepsPerIteration")):
+    O = t.reset()
+    O.bodies.append(pe.body([0.1] * 6, (0, 0, 0)))
+    O.engines = [wrapper.PolyEllipsoidMC(**{attr: value})]
+    try:
+        O.run(2, True)
+        t.check(False, f"{attr} = {value!r} refused")
+    except RuntimeError as e:
+        t.check(named in str(e), f"{attr} = {value!r} refused by name: {e}")
+t.finish()
