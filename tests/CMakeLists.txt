@@ -33,12 +33,12 @@ if(POLYELL_BUILD_PYTHON)
   find_program(POLYELL_YADE_EXECUTABLE yade)
   if(POLYELL_YADE_BUILT AND POLYELL_YADE_EXECUTABLE)
     set(_env "${_yade_env};PYTHONPATH=${POLYELL_PY_BUILD_DIR};OMP_NUM_THREADS=2")
-    # contacts and mc on one thread, dynamics on two (YADE's parallel interaction loop and
-    # integrator).
+    # dynamics on two threads (YADE's parallel interaction loop and integrator), the others on one.
     set(_threads_contacts 1)
     set(_threads_dynamics 2)
     set(_threads_mc 1)
-    foreach(name contacts dynamics mc)
+    set(_threads_deposition 1)
+    foreach(name contacts dynamics mc deposition)
       add_test(NAME yade_plugin_${name}
                COMMAND ${POLYELL_YADE_EXECUTABLE} -n -j ${_threads_${name}} -x
                        ${CMAKE_CURRENT_SOURCE_DIR}/yade/plugin_${name}.py)

@@ -4,7 +4,7 @@
 # Three libraries, installed into a folder of yade's libDir (yade loads every lib*.so there):
 #   libpolyell_guard.so  no YADE symbols: at load it compares the running libyade's GNU build-id
 #                        with polyell_yade.manifest (written here) and only then dlopens
-#   polyell_yade.so      the physics classes (Shape, Bo1, Ig2, Ip2, Law2), and
+#   polyell_yade.so      the physics classes (Shape, Bo1, Ig2, Ip2, Law2, the GlobalEngines), and
 #   polyell_yade_gl.so   the OpenGL display functor (needs Qt's headers; skipped without them).
 # The two class libraries have no "lib" prefix, so yade never loads them by itself: a plugin
 # built for another yade registers nothing and every yade start keeps working.
@@ -123,7 +123,8 @@ add_library(polyell_guard SHARED guard.cpp)
 target_compile_features(polyell_guard PRIVATE cxx_std_17)
 target_link_libraries(polyell_guard PRIVATE polyell_warnings ${CMAKE_DL_LIBS})
 
-add_library(polyell_yade SHARED PolyEllipsoid.cpp PolyellMindlin.cpp PolyEllipsoidMC.cpp)
+add_library(polyell_yade SHARED PolyEllipsoid.cpp PolyellMindlin.cpp PolyEllipsoidMC.cpp
+            PolyEllipsoidDeposition.cpp)
 target_link_libraries(polyell_yade PRIVATE polyell_core polyell_yade_flags)
 set_target_properties(polyell_yade PROPERTIES PREFIX "")
 set(_targets polyell_guard polyell_yade)

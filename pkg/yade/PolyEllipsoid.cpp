@@ -136,6 +136,33 @@ namespace {
 
 } // namespace
 
+bool polyellParticle(const Body& b, std::array<double, 6>& semi, Vec3& centroid, polyell::Quat& q)
+{
+	if (!b.shape || !b.isDynamic()) return false;
+	centroid = toPolyell(b.state->pos);
+	if (b.shape->getClassIndex() == PolyEllipsoid::getClassIndexStatic()) {
+		const auto& s = static_cast<const PolyEllipsoid&>(*b.shape);
+		semi          = s.core.semi_axes();
+		q             = toPolyell(Quaternionr(b.state->ori * s.principalOri.conjugate()));
+		return true;
+	}
+	if (b.shape->getClassIndex() == Sphere::getClassIndexStatic()) {
+		semi.fill(static_cast<const Sphere&>(*b.shape).radius);
+		q = toPolyell(b.state->ori);
+		return true;
+	}
+	return false;
+}
+
+void setPolyellPose(Body& b, const Vec3& centroid, const polyell::Quat& q)
+{
+	const Quaternionr qs(q.w, q.x, q.y, q.z);
+	b.state->pos = toEigen(centroid);
+	b.state->ori = b.shape->getClassIndex() == PolyEllipsoid::getClassIndexStatic()
+	        ? Quaternionr(qs * static_cast<const PolyEllipsoid&>(*b.shape).principalOri).normalized()
+	        : qs;
+}
+
 PolyEllipsoidAabb::~PolyEllipsoidAabb() { }
 
 void Bo1_PolyEllipsoid_Aabb::go(const shared_ptr<Shape>& cm, shared_ptr<Bound>& bv, const Se3r& se3, const Body* body)

@@ -71,6 +71,12 @@ public:
 };
 REGISTER_SERIALIZABLE(PolyEllipsoid);
 
+/// A dynamic PolyEllipsoid or Sphere body in polyell's terms: semi-axes, centroid, orientation
+/// shape -> world (what polyell's engines take); false for any other body.
+bool polyellParticle(const Body& b, std::array<double, 6>& semi, polyell::Vec3& centroid, polyell::Quat& q);
+/// The inverse: body b's State.pos = centroid, State.ori = q (x) principalOri (q for a Sphere).
+void setPolyellPose(Body& b, const polyell::Vec3& centroid, const polyell::Quat& q);
+
 /*! Aabb of a PolyEllipsoid, remembering the orientation it was computed for. */
 class PolyEllipsoidAabb : public Aabb {
 public:

@@ -4,8 +4,6 @@
 #include <core/Scene.hpp>
 #include <pkg/common/Sphere.hpp>
 
-#include <cstdint>
-#include <cstring>
 #include <limits>
 #include <stdexcept>
 
@@ -50,70 +48,6 @@ polyell::McOptions PolyEllipsoidMC::options() const
 	}
 }
 
-namespace {
-
-	// One relaxed body in the relaxation's terms: semi-axes, centroid, shape -> world; false
-	// for a body the relaxation does not take (not dynamic, or neither PolyEllipsoid nor Sphere).
-	bool particle(const Body& b, std::array<double, 6>& semi, polyell::Vec3& centroid, polyell::Quat& q)
-	{
-		if (!b.shape || !b.isDynamic()) return false;
-		centroid = toPolyell(b.state->pos);
-		if (b.shape->getClassIndex() == PolyEllipsoid::getClassIndexStatic()) {
-			const auto& s = static_cast<const PolyEllipsoid&>(*b.shape);
-			semi          = s.core.semi_axes();
-			q             = toPolyell(Quaternionr(b.state->ori * s.principalOri.conjugate()));
-			return true;
-		}
-		if (b.shape->getClassIndex() == Sphere::getClassIndexStatic()) {
-			semi.fill(static_cast<const Sphere&>(*b.shape).radius);
-			q = toPolyell(b.state->ori);
-			return true;
-		}
-		return false;
-	}
-
-	// The snapshot is binary; a scene may be saved as XML, so it is kept as base64 (RFC 4648).
-	const char kBase64[] = "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
-
-	std::string toBase64(const std::string& bytes)
-	{
-		std::string out;
-		out.reserve(4 * ((bytes.size() + 2) / 3));
-		for (size_t i = 0; i < bytes.size(); i += 3) {
-			const size_t  n = std::min<size_t>(3, bytes.size() - i);
-			std::uint32_t v = 0;
-			for (size_t k = 0; k < 3; ++k)
-				v = (v << 8) | (k < n ? static_cast<unsigned char>(bytes[i + k]) : 0u);
-			for (size_t k = 0; k < 4; ++k)
-				out += k <= n ? kBase64[(v >> (18 - 6 * k)) & 63] : '=';
-		}
-		return out;
-	}
-
-	std::string fromBase64(const std::string& text)
-	{
-		if (text.size() % 4) throw std::invalid_argument("PolyEllipsoidMC.snapshot is not base64 (length " + std::to_string(text.size()) + ")");
-		std::string out;
-		out.reserve(text.size() / 4 * 3);
-		for (size_t i = 0; i < text.size(); i += 4) {
-			std::uint32_t v = 0;
-			int           pad = 0;
-			for (size_t k = 0; k < 4; ++k) {
-				const char  ch = text[i + k];
-				const char* p  = ch == '=' ? nullptr : std::strchr(kBase64, ch);
-				if (ch == '=') ++pad;
-				else if (!p || !ch)
-					throw std::invalid_argument("PolyEllipsoidMC.snapshot is not base64");
-				v = (v << 6) | (p ? std::uint32_t(p - kBase64) : 0u);
-			}
-			for (int k = 0; k < 3 - pad; ++k)
-				out += static_cast<char>((v >> (16 - 8 * k)) & 255);
-		}
-		return out;
-	}
-
-} // namespace
-
 void PolyEllipsoidMC::start()
 {
 	const polyell::McOptions               o = options();
@@ -127,7 +61,7 @@ void PolyEllipsoidMC::start()
 	if (resuming) {
 		for (Body::id_t id : bodyIds) {
 			const shared_ptr<Body>& b = Body::byId(id, scene);
-			if (!b || !particle(*b, a, c, q))
+			if (!b || !polyellParticle(*b, a, c, q))
 				throw std::runtime_error("PolyEllipsoidMC: body " + std::to_string(id) + " of the saved relaxation is gone or no longer a dynamic PolyEllipsoid or Sphere; call reset() to start anew");
 			semi.push_back(a);
 			centroids.push_back(c);
@@ -136,7 +70,7 @@ void PolyEllipsoidMC::start()
 	} else {
 		bodyIds.clear();
 		for (const auto& b : *scene->bodies) {
-			if (!b || !particle(*b, a, c, q)) continue;
+			if (!b || !polyellParticle(*b, a, c, q)) continue;
 			bodyIds.push_back(b->id);
 			semi.push_back(a);
 			centroids.push_back(c);
@@ -171,7 +105,7 @@ void PolyEllipsoidMC::start()
 	}
 	try {
 		mc = std::make_shared<polyell::MonteCarloPacking>(semi, centroids, orientations, lo, size, o);
-		if (resuming) mc->load_state(fromBase64(snapshot));
+		if (resuming) mc->load_state(polyell::yade_bridge::fromBase64(snapshot, "PolyEllipsoidMC.snapshot"));
 	} catch (const std::invalid_argument& e) {
 		mc.reset();
 		throw std::invalid_argument(std::string("PolyEllipsoidMC: ") + e.what());
@@ -184,14 +118,9 @@ void PolyEllipsoidMC::writeBack()
 	const std::vector<polyell::Vec3> pos = mc->positions();
 	const std::vector<polyell::Quat> ori = mc->orientations();
 	for (size_t k = 0; k < bodyIds.size(); ++k) {
-		State&            st = *Body::byId(bodyIds[k], scene)->state;
-		const Quaternionr qs(ori[k].w, ori[k].x, ori[k].y, ori[k].z);
-		const Shape&      shape = *Body::byId(bodyIds[k], scene)->shape;
-		st.pos                  = toEigen(pos[k]);
-		st.ori                  = shape.getClassIndex() == PolyEllipsoid::getClassIndexStatic()
-		                       ? Quaternionr(qs * static_cast<const PolyEllipsoid&>(shape).principalOri).normalized()
-		                       : qs;
-		st.vel = st.angVel = st.angMom = Vector3r::Zero();
+		Body& b = *Body::byId(bodyIds[k], scene);
+		setPolyellPose(b, pos[k], ori[k]);
+		b.state->vel = b.state->angVel = b.state->angMom = Vector3r::Zero();
 	}
 	const polyell::Vec3 lo = mc->box_lo(), size = mc->box_size();
 	if (scene->isPeriodic) scene->cell->setBox(toEigen(size));
@@ -213,7 +142,7 @@ void PolyEllipsoidMC::action()
 
 void PolyEllipsoidMC::preSave(PolyEllipsoidMC&)
 {
-	if (mc) snapshot = toBase64(mc->save_state());
+	if (mc) snapshot = polyell::yade_bridge::toBase64(mc->save_state());
 }
 
 void PolyEllipsoidMC::postLoad(PolyEllipsoidMC&)
