@@ -163,6 +163,15 @@ void setPolyellPose(Body& b, const Vec3& centroid, const polyell::Quat& q)
 	        : qs;
 }
 
+Body& polyellBody(Body::id_t id, Scene* scene, const char* engine)
+{
+	const shared_ptr<Body>& b = Body::byId(id, scene);
+	if (!b || !b->shape || !b->state)
+		throw std::runtime_error(std::string(engine) + ": body " + std::to_string(id)
+		                         + " was erased from O.bodies; call reset() to go on with the bodies that remain");
+	return *b;
+}
+
 PolyEllipsoidAabb::~PolyEllipsoidAabb() { }
 
 void Bo1_PolyEllipsoid_Aabb::go(const shared_ptr<Shape>& cm, shared_ptr<Bound>& bv, const Se3r& se3, const Body* body)

@@ -76,6 +76,9 @@ REGISTER_SERIALIZABLE(PolyEllipsoid);
 bool polyellParticle(const Body& b, std::array<double, 6>& semi, polyell::Vec3& centroid, polyell::Quat& q);
 /// The inverse: body b's State.pos = centroid, State.ori = q (x) principalOri (q for a Sphere).
 void setPolyellPose(Body& b, const polyell::Vec3& centroid, const polyell::Quat& q);
+/// Body `id` of a GlobalEngine's particles; std::runtime_error naming it and the engine when it
+/// was erased from O.bodies.
+Body& polyellBody(Body::id_t id, Scene* scene, const char* engine);
 
 /*! Aabb of a PolyEllipsoid, remembering the orientation it was computed for. */
 class PolyEllipsoidAabb : public Aabb {

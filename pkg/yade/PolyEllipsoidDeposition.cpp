@@ -104,7 +104,7 @@ void PolyEllipsoidDeposition::readEdits()
 	// (it resets the contact springs of the bodies that moved).
 	bool edited = false;
 	for (size_t k = 0; k < bodyIds.size() && !edited; ++k) {
-		const State& st = *Body::byId(bodyIds[k], scene)->state;
+		const State& st = *polyellBody(bodyIds[k], scene, "PolyEllipsoidDeposition").state;
 		edited          = st.pos != lastPos[k] || st.ori.coeffs() != lastOri[k].coeffs() || st.vel != lastVel[k];
 	}
 	if (!edited) return;
@@ -112,7 +112,7 @@ void PolyEllipsoidDeposition::readEdits()
 	std::vector<polyell::Quat> q(bodyIds.size());
 	std::array<double, 6>      a;
 	for (size_t k = 0; k < bodyIds.size(); ++k) {
-		const Body& b = *Body::byId(bodyIds[k], scene);
+		const Body& b = polyellBody(bodyIds[k], scene, "PolyEllipsoidDeposition");
 		polyellParticle(b, a, c[k], q[k]);
 		v[k] = toPolyell(b.state->vel);
 		w[k] = toPolyell(b.state->angVel);
@@ -131,7 +131,7 @@ void PolyEllipsoidDeposition::writeBack()
 	lastOri.resize(n);
 	lastVel.resize(n);
 	for (size_t k = 0; k < n; ++k) {
-		Body& b = *Body::byId(bodyIds[k], scene);
+		Body& b = polyellBody(bodyIds[k], scene, "PolyEllipsoidDeposition");
 		setPolyellPose(b, dem->centroid(k), dem->orientation(k));
 		b.state->vel    = toEigen(dem->velocity(k));
 		b.state->angVel = toEigen(dem->angular_velocity(k));
@@ -148,8 +148,9 @@ void PolyEllipsoidDeposition::writeBack()
 void PolyEllipsoidDeposition::action()
 {
 	if (!dem) start();
-	else if (!lastPos.empty())
-		readEdits();
+	for (Body::id_t id : bodyIds)
+		polyellBody(id, scene, "PolyEllipsoidDeposition"); // none erased
+	if (!lastPos.empty()) readEdits();
 	const double t0 = dem->time();
 	if (stopReason.empty()) {
 		polyell::RestCriterion rest;

@@ -118,7 +118,7 @@ void PolyEllipsoidMC::writeBack()
 	const std::vector<polyell::Vec3> pos = mc->positions();
 	const std::vector<polyell::Quat> ori = mc->orientations();
 	for (size_t k = 0; k < bodyIds.size(); ++k) {
-		Body& b = *Body::byId(bodyIds[k], scene);
+		Body& b = polyellBody(bodyIds[k], scene, "PolyEllipsoidMC");
 		setPolyellPose(b, pos[k], ori[k]);
 		b.state->vel = b.state->angVel = b.state->angMom = Vector3r::Zero();
 	}
@@ -135,6 +135,8 @@ void PolyEllipsoidMC::writeBack()
 void PolyEllipsoidMC::action()
 {
 	if (!mc) start();
+	for (Body::id_t id : bodyIds)
+		polyellBody(id, scene, "PolyEllipsoidMC"); // none erased
 	if (!mc->converged()) mc->step(stepsPerIteration);
 	writeBack();
 	if (converged && stopWhenConverged) scene->stopAtIter = scene->iter + 1;

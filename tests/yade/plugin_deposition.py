@@ -8,6 +8,7 @@
   itself with stopReason "rest"; O.time is the deposit's time; the energy budget balances;
 - a body lifted after the deposit (an edit of its State) falls back and the deposit rests again;
 - O.save mid-run and O.load: the loaded deposit ends bitwise as the original;
+- a body erased mid-run stops it by name; reset() goes on with the others;
 - bodies polyell's engine cannot take are refused by name (a RuntimeError from O.run).
 """
 import os
@@ -86,6 +87,19 @@ O.load(path)
 O.run(30, True)
 t.check(O.engines[0].steps == steps and np.array_equal(centroids(O, ids), end),
         f"O.load: the loaded deposit goes on bitwise ({steps} steps)")
+
+# ---------------------------------------------------------------------- a body erased
+O, ids = scene(stepsPerIteration=50)
+O.run(2, True)
+O.bodies.erase(ids[3])
+try:
+    O.run(2, True)
+    t.check(False, "an erased body stops the run")
+except RuntimeError as err:
+    t.check(f"body {ids[3]} was erased" in str(err), f"an erased body stops the run by name: {err}")
+O.engines[0].reset()
+O.run(2, True)
+t.check(len(O.engines[0].bodyIds) == len(ids) - 1, "reset(): the deposit goes on with the others")
 
 # ---------------------------------------------------------------------- refused
 for what, add in (("sense = 0", lambda O: O.bodies.append(utils.wall(0, axis=2, sense=0))),
