@@ -1,6 +1,7 @@
 // SPDX-License-Identifier: MIT
 #include "PolyEllipsoidDeposition.hpp"
 
+#include <core/Omega.hpp>
 #include <core/Scene.hpp>
 #include <pkg/common/Wall.hpp>
 #include <pkg/dem/FrictPhys.hpp>
@@ -26,6 +27,7 @@ void PolyEllipsoidDeposition::start()
 	if (stepsPerIteration < 1) throw std::invalid_argument(name + "stepsPerIteration must be >= 1, got " + std::to_string(stepsPerIteration));
 	if (maxSteps < 1) throw std::invalid_argument(name + "maxSteps must be >= 1, got " + std::to_string(maxSteps));
 	const bool                     resuming = !snapshot.empty();
+	const bool                     collect  = !resuming || bodyIds.empty(); // else: a loaded scene's bodies
 	std::vector<polyell::PolyEllipsoid> shapes;
 	std::vector<polyell::Vec3>     centroids;
 	std::vector<polyell::Quat>     orientations;
@@ -34,7 +36,7 @@ void PolyEllipsoidDeposition::start()
 	std::array<double, 6>          a;
 	polyell::Vec3                  c;
 	polyell::Quat                  q;
-	if (!resuming) bodyIds.clear();
+	if (collect) bodyIds.clear();
 	wallIds.clear();
 	for (const auto& b : *scene->bodies) {
 		if (!b || !b->shape) continue;
@@ -49,8 +51,8 @@ void PolyEllipsoidDeposition::start()
 			wallIds.push_back(b->id);
 			continue;
 		}
-		if (resuming || !polyellParticle(*b, a, c, q)) {
-			if (!resuming && b->isDynamic() && b->shape->getClassIndex() != Wall::getClassIndexStatic())
+		if (!collect || !polyellParticle(*b, a, c, q)) {
+			if (collect && b->isDynamic() && b->shape->getClassIndex() != Wall::getClassIndexStatic())
 				throw std::invalid_argument(name + "body " + std::to_string(b->id) + " is a dynamic " + b->shape->getClassName()
 				                            + ", which polyell's engine does not take (PolyEllipsoid, Sphere and Wall bodies only); use YADE's loop (polyell.yade.engines()) for it");
 			continue;
@@ -191,6 +193,25 @@ void PolyEllipsoidDeposition::preSave(PolyEllipsoidDeposition&)
 }
 
 void PolyEllipsoidDeposition::postLoad(PolyEllipsoidDeposition&) { dem.reset(); }
+
+boost::python::object PolyEllipsoidDeposition::saveState_py()
+{
+	if (!dem) throw std::runtime_error("PolyEllipsoidDeposition.saveState: the deposit has not started (run a step first)");
+	const std::string s = dem->save_state();
+	return boost::python::object(boost::python::handle<>(PyBytes_FromStringAndSize(s.data(), Py_ssize_t(s.size()))));
+}
+
+void PolyEllipsoidDeposition::loadState_py(const boost::python::object& bytes)
+{
+	char*      data = nullptr;
+	Py_ssize_t size = 0;
+	if (PyBytes_AsStringAndSize(bytes.ptr(), &data, &size) != 0) boost::python::throw_error_already_set();
+	scene = Omega::instance().getScene().get();
+	reset();
+	snapshot = polyell::yade_bridge::toBase64(std::string(data, size_t(size)));
+	start(); // refuses a snapshot that does not fit, now
+	writeBack();
+}
 
 void PolyEllipsoidDeposition::reset()
 {

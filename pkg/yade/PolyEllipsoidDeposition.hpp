@@ -32,6 +32,11 @@ public:
 	/// Forget the scene: the next step builds a new one from the bodies as they are then.
 	void                reset();
 	boost::python::dict energy_py() const;
+	/// The scene's snapshot (DemScene.save_state) as Python bytes.
+	boost::python::object saveState_py();
+	/// Continue from a snapshot of the same bodies, material, walls and options (a checkpoint):
+	/// built now, so a snapshot that does not fit is refused here (ValueError).
+	void loadState_py(const boost::python::object& bytes);
 	virtual ~PolyEllipsoidDeposition();
 	// clang-format off
 	YADE_CLASS_BASE_DOC_ATTRS_CTOR_PY(PolyEllipsoidDeposition,GlobalEngine,"polyell's own DEM engine on the dynamic :yref:`PolyEllipsoid` and :yref:`Sphere` bodies of :yref:`O.bodies<Omega.bodies>`: Hertz–Mindlin with the local curvature, viscous damping giving the :yref:`restitution<PolyEllipsoidDeposition.restitution>` exactly, Coulomb friction, optional rolling resistance, leap-frog with polyell's time step and stability guard. The walls are the :yref:`Wall` bodies (one-sided: :yref:`Wall.sense` = ±1). The material is the particles' :yref:`FrictMat` (one for all; the walls are of it too). Each iteration advances :yref:`stepsPerIteration<PolyEllipsoidDeposition.stepsPerIteration>` steps in C++ and writes position, orientation and velocities back to the bodies' :yref:`State`; :yref:`O.dt<Omega.dt>` is set to the time covered, so :yref:`O.time<Omega.time>` is the deposit's. A State changed between iterations (a body moved, turned or pushed) is taken over. The deposit stops at rest (:yref:`unbalancedForce<PolyEllipsoidDeposition.unbalancedForce>`, :yref:`maxSpeed<PolyEllipsoidDeposition.maxSpeed>`) or at :yref:`maxSteps<PolyEllipsoidDeposition.maxSteps>`, or on a blow-up, and says why in :yref:`stopReason<PolyEllipsoidDeposition.stopReason>`; it is saved with the scene and continues bitwise after :yref:`O.load<Omega.load>`. Nothing else is needed in :yref:`O.engines<Omega.engines>`. Defaults are those of polyell's ``DemScene``.",
@@ -60,6 +65,8 @@ public:
 		/*ctor*/,
 		/*py*/ .def("reset",&PolyEllipsoidDeposition::reset,"Forget the scene: the next step builds a new one from the bodies as they are then.")
 		.def("energy",&PolyEllipsoidDeposition::energy_py,"The energy budget [J]: kinetic, potential, elastic, dissipated_damping, dissipated_friction, dissipated_local, total (conserved).")
+		.def("saveState",&PolyEllipsoidDeposition::saveState_py,"The deposit's state as bytes (polyell's DemScene.save_state): what a checkpoint keeps.")
+		.def("loadState",&PolyEllipsoidDeposition::loadState_py,"Continue from saveState()'s bytes (same bodies, material, walls and options): the deposit goes on bitwise as the one that wrote them. ValueError naming the mismatch.")
 	);
 	// clang-format on
 	DECLARE_LOGGER;

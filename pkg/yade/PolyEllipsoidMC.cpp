@@ -1,6 +1,7 @@
 // SPDX-License-Identifier: MIT
 #include "PolyEllipsoidMC.hpp"
 
+#include <core/Omega.hpp>
 #include <core/Scene.hpp>
 #include <pkg/common/Sphere.hpp>
 
@@ -58,7 +59,7 @@ void PolyEllipsoidMC::start()
 	std::array<double, 6>                  a;
 	polyell::Vec3                          c;
 	polyell::Quat                          q;
-	if (resuming) {
+	if (resuming && !bodyIds.empty()) { // a loaded scene: the saved bodies, in their order
 		for (Body::id_t id : bodyIds) {
 			const shared_ptr<Body>& b = Body::byId(id, scene);
 			if (!b || !polyellParticle(*b, a, c, q))
@@ -122,9 +123,16 @@ void PolyEllipsoidMC::writeBack()
 		setPolyellPose(b, pos[k], ori[k]);
 		b.state->vel = b.state->angVel = b.state->angMom = Vector3r::Zero();
 	}
+	lastPos.resize(bodyIds.size());
+	lastOri.resize(bodyIds.size());
+	for (size_t k = 0; k < bodyIds.size(); ++k) {
+		const State& st = *Body::byId(bodyIds[k], scene)->state;
+		lastPos[k]      = st.pos;
+		lastOri[k]      = st.ori;
+	}
 	const polyell::Vec3 lo = mc->box_lo(), size = mc->box_size();
 	if (scene->isPeriodic) scene->cell->setBox(toEigen(size));
-	steps           = mc->steps();
+	steps           = stepsBefore + mc->steps();
 	converged       = mc->converged();
 	meanOverlap     = mc->mean_relative_overlap();
 	packingFraction = mc->packing_fraction();
@@ -132,11 +140,34 @@ void PolyEllipsoidMC::writeBack()
 	domainMax       = toEigen(lo + size);
 }
 
+bool PolyEllipsoidMC::edited() const
+{
+	for (size_t k = 0; k < lastPos.size(); ++k) {
+		const State& st = *polyellBody(bodyIds[k], scene, "PolyEllipsoidMC").state;
+		if (st.pos != lastPos[k] || st.ori.coeffs() != lastOri[k].coeffs()) return true;
+	}
+	return false;
+}
+
 void PolyEllipsoidMC::action()
 {
-	if (!mc) start();
 	for (Body::id_t id : bodyIds)
 		polyellBody(id, scene, "PolyEllipsoidMC"); // none erased
+	if (mc && lastPos.size() == bodyIds.size() && edited()) {
+		// The user moved a body: start again from the bodies' poses, in the current box.
+		const polyell::Vec3 lo = mc->box_lo(), size = mc->box_size();
+		stepsBefore += mc->steps();
+		++restarts;
+		mc.reset();
+		lastPos.clear();
+		const Vector3r min0 = boxMin, max0 = boxMax;
+		boxMin              = toEigen(lo);
+		boxMax              = toEigen(lo + size);
+		start();
+		boxMin = min0;
+		boxMax = max0;
+	}
+	if (!mc) start();
 	if (!mc->converged()) mc->step(stepsPerIteration);
 	writeBack();
 	if (converged && stopWhenConverged) scene->stopAtIter = scene->iter + 1;
@@ -154,9 +185,31 @@ void PolyEllipsoidMC::postLoad(PolyEllipsoidMC&)
 	mc.reset();
 }
 
+boost::python::object PolyEllipsoidMC::saveState_py()
+{
+	if (!mc) throw std::runtime_error("PolyEllipsoidMC.saveState: the relaxation has not started (run a step first)");
+	const std::string s = mc->save_state();
+	return boost::python::object(boost::python::handle<>(PyBytes_FromStringAndSize(s.data(), Py_ssize_t(s.size()))));
+}
+
+void PolyEllipsoidMC::loadState_py(const boost::python::object& bytes)
+{
+	char*      data = nullptr;
+	Py_ssize_t size = 0;
+	if (PyBytes_AsStringAndSize(bytes.ptr(), &data, &size) != 0) boost::python::throw_error_already_set();
+	scene = Omega::instance().getScene().get();
+	reset();
+	snapshot = polyell::yade_bridge::toBase64(std::string(data, size_t(size)));
+	start(); // refuses a snapshot that does not fit, now
+	writeBack();
+}
+
 void PolyEllipsoidMC::reset()
 {
 	mc.reset();
+	lastPos.clear();
+	stepsBefore = 0;
+	restarts    = 0;
 	snapshot.clear();
 	bodyIds.clear();
 	steps       = 0;

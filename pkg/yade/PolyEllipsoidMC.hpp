@@ -19,7 +19,10 @@ namespace yade {
 
 class PolyEllipsoidMC : public GlobalEngine {
 	std::shared_ptr<polyell::MonteCarloPacking> mc; // built at the first step (from the bodies)
+	std::vector<Vector3r>                       lastPos; // the poses last written to the bodies
+	std::vector<Quaternionr>                    lastOri;
 	void                                        start();
+	bool                                        edited() const;
 	void                                        writeBack();
 	polyell::McOptions                          options() const;
 
@@ -30,9 +33,14 @@ public:
 	/// Forget the relaxation: the next step starts a new one from the bodies' current poses
 	/// (with the options as they are then).
 	void reset();
+	/// The relaxation's snapshot (MonteCarloPacking.save_state) as Python bytes.
+	boost::python::object saveState_py();
+	/// Continue from a snapshot of the same bodies and options (a checkpoint): built now, so a
+	/// snapshot that does not fit is refused here (ValueError naming the mismatch).
+	void loadState_py(const boost::python::object& bytes);
 	virtual ~PolyEllipsoidMC();
 	// clang-format off
-	YADE_CLASS_BASE_DOC_ATTRS_CTOR_PY(PolyEllipsoidMC,GlobalEngine,"polyell's Monte Carlo overlap relaxation (He, Ekere & Cai 1999, extended to poly-ellipsoids with rotations) of the dynamic :yref:`PolyEllipsoid` and :yref:`Sphere` bodies of :yref:`O.bodies<Omega.bodies>`. Each step every overlapping particle moves (and turns) by its pairs' shares of their overlaps, and the domain grows while overlaps persist; the relaxation stops when the mean relative overlap $\\varepsilon$ (over overlapping pairs, depth / $(R_i + R_j)$) is below :yref:`tolerance<PolyEllipsoidMC.tolerance>`. In a periodic scene (:yref:`O.periodic<Omega.periodic>`) the domain is :yref:`O.cell<Omega.cell>` (a box, no shear), which grows with it; otherwise it is a box of hard walls, :yref:`boxMin<PolyEllipsoidMC.boxMin>` to :yref:`boxMax<PolyEllipsoidMC.boxMax>`. Poses are written to the bodies' :yref:`State` after every iteration; nothing else is needed in :yref:`O.engines<Omega.engines>` (``O.engines = [PolyEllipsoidMC()]``). The options are read when the relaxation starts (the first step, or the first after :yref:`reset<PolyEllipsoidMC.reset>`); the relaxation is saved with the scene (:yref:`O.save<Omega.save>`) and continues bitwise after :yref:`O.load<Omega.load>`. Defaults are those of polyell's ``MonteCarloPacking``.",
+	YADE_CLASS_BASE_DOC_ATTRS_CTOR_PY(PolyEllipsoidMC,GlobalEngine,"polyell's Monte Carlo overlap relaxation (He, Ekere & Cai 1999, extended to poly-ellipsoids with rotations) of the dynamic :yref:`PolyEllipsoid` and :yref:`Sphere` bodies of :yref:`O.bodies<Omega.bodies>`. Each step every overlapping particle moves (and turns) by its pairs' shares of their overlaps, and the domain grows while overlaps persist; the relaxation stops when the mean relative overlap $\\varepsilon$ (over overlapping pairs, depth / $(R_i + R_j)$) is below :yref:`tolerance<PolyEllipsoidMC.tolerance>`. In a periodic scene (:yref:`O.periodic<Omega.periodic>`) the domain is :yref:`O.cell<Omega.cell>` (a box, no shear), which grows with it; otherwise it is a box of hard walls, :yref:`boxMin<PolyEllipsoidMC.boxMin>` to :yref:`boxMax<PolyEllipsoidMC.boxMax>`. Poses are written to the bodies' :yref:`State` after every iteration; nothing else is needed in :yref:`O.engines<Omega.engines>` (``O.engines = [PolyEllipsoidMC()]``). The options are read when the relaxation starts (the first step, or the first after :yref:`reset<PolyEllipsoidMC.reset>`). A body moved or turned between iterations is taken over: the relaxation restarts from the bodies' poses in its current box. The relaxation is saved with the scene (:yref:`O.save<Omega.save>`) and continues bitwise after :yref:`O.load<Omega.load>`. Defaults are those of polyell's ``MonteCarloPacking``.",
 		((int,stepsPerIteration,10,,"Monte Carlo steps per YADE iteration (>= 1)."))
 		((Real,tolerance,polyell::McOptions().tolerance,,"Convergence: mean relative overlap below this (-)."))
 		((string,growth,polyell::to_string(polyell::GrowthSchedule().kind),,"Growth schedule of the domain: ``adaptive`` (x(1 + growthRate eps) when eps fell by less than growthProgress over growthWindow steps), ``stall`` (x(1 + growthRate) on the same condition), ``proportional`` (x(1 + growthRate eps) every step), ``fixed`` (x(1 + growthRate) every step) or ``none``."))
@@ -52,7 +60,9 @@ public:
 		((Vector3r,boxMin,Vector3r::Constant(NaN),,"Lower corner of the box of hard walls at the start [m] (not periodic; NaN: the particles' bounding box)."))
 		((Vector3r,boxMax,Vector3r::Constant(NaN),,"Upper corner of the box of hard walls at the start [m] (not periodic; NaN: the particles' bounding box)."))
 		((bool,stopWhenConverged,true,,"Stop the simulation after the iteration in which the relaxation converges."))
-		((long,steps,0,(Attr::readonly|Attr::noSave),"Monte Carlo steps done."))
+		((long,steps,0,(Attr::readonly|Attr::noSave),"Monte Carlo steps done (over restarts after edits too)."))
+		((long,stepsBefore,0,Attr::readonly,"Steps of the relaxations before the last restart after an edit."))
+		((int,restarts,0,Attr::readonly,"Restarts from the bodies' poses after an edit of them."))
 		((bool,converged,false,(Attr::readonly|Attr::noSave),"Whether the relaxation has converged."))
 		((Real,meanOverlap,NaN,(Attr::readonly|Attr::noSave),"Mean relative overlap eps of the last step (-)."))
 		((Real,packingFraction,NaN,(Attr::readonly|Attr::noSave),"Volume of the particles / volume of the domain (-)."))
@@ -63,6 +73,8 @@ public:
 		,
 		/*ctor*/,
 		/*py*/ .def("reset",&PolyEllipsoidMC::reset,"Forget the relaxation: the next step starts a new one from the bodies' current poses, with the options as they are then.")
+		.def("saveState",&PolyEllipsoidMC::saveState_py,"The relaxation's state as bytes (polyell's MonteCarloPacking.save_state): what a checkpoint keeps.")
+		.def("loadState",&PolyEllipsoidMC::loadState_py,"Continue from saveState()'s bytes (same bodies, options and thread count): the relaxation goes on bitwise as the one that wrote them. ValueError naming the mismatch.")
 	);
 	// clang-format on
 	DECLARE_LOGGER;

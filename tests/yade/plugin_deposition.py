@@ -7,7 +7,8 @@
   follow polyell's DemScene from the same start (to rounding) and come to rest; O.run() stops by
   itself with stopReason "rest"; O.time is the deposit's time; the energy budget balances;
 - a body lifted after the deposit (an edit of its State) falls back and the deposit rests again;
-- O.save mid-run and O.load: the loaded deposit ends bitwise as the original;
+- O.save mid-run and O.load: the loaded deposit ends bitwise as the original; so does a new scene
+  of the same bodies given saveState()'s bytes (a checkpoint);
 - a body erased mid-run stops it by name; reset() goes on with the others;
 - bodies polyell's engine cannot take are refused by name (a RuntimeError from O.run).
 """
@@ -87,6 +88,22 @@ O.load(path)
 O.run(30, True)
 t.check(O.engines[0].steps == steps and np.array_equal(centroids(O, ids), end),
         f"O.load: the loaded deposit goes on bitwise ({steps} steps)")
+
+# ---------------------------------------------------------------------- saveState / loadState
+O, ids = scene(stepsPerIteration=100)
+O.run(20, True)
+blob = O.engines[0].saveState()
+states = [(O.bodies[i].state.pos, O.bodies[i].state.ori, O.bodies[i].state.vel, O.bodies[i].state.angVel) for i in ids]
+O.run(30, True)
+end, steps = centroids(O, ids), O.engines[0].steps
+O, ids = scene(stepsPerIteration=100)
+for i, (pos, ori, vel, ang) in zip(ids, states):
+    st = O.bodies[i].state
+    st.pos, st.ori, st.vel, st.angVel = pos, ori, vel, ang
+O.engines[0].loadState(blob)
+O.run(30, True)
+t.check(O.engines[0].steps == steps and np.array_equal(centroids(O, ids), end),
+        f"loadState(saveState()): a new scene of the same bodies goes on bitwise ({steps} steps)")
 
 # ---------------------------------------------------------------------- a body erased
 O, ids = scene(stepsPerIteration=50)

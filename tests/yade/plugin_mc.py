@@ -8,7 +8,9 @@
   (to 1e-4), and the cell has grown with the relaxation's box; O.run() stops by itself;
 - a mixed scene (YADE Spheres and PolyEllipsoid prolates) in a box of hard walls ends inside
   the grown box, below the tolerance;
-- O.save mid-run and O.load: the loaded scene ends bitwise as the original;
+- O.save mid-run and O.load: the loaded scene ends bitwise as the original; so does a new scene
+  of the same bodies given saveState()'s bytes (a checkpoint); a body moved between
+  iterations is taken over;
 - bad options are refused by name (a RuntimeError from O.run).
 """
 import os
@@ -22,6 +24,7 @@ import plugin_util as t  # noqa: E402
 import polyell  # noqa: E402
 import polyell.yade as pe  # noqa: E402
 from yade import utils, wrapper  # noqa: E402
+from yade.minieigenHP import Vector3  # noqa: E402
 
 
 def poses(O, ids):
@@ -97,6 +100,60 @@ O.run()
 O.wait()
 t.check(O.engines[0].steps == steps and np.array_equal(poses(O, ids), end),
         f"O.load: the loaded relaxation ends bitwise as the original ({steps} steps)")
+
+# ---------------------------------------------------------------------- saveState / loadState
+# A checkpoint: the bodies' States and the relaxation's bytes; a new scene of those bodies
+# continues bitwise.
+O = t.reset()
+O.periodic = True
+O.cell.setBox(*size0)
+ids = [O.bodies.append(pe.body(semi[k], x0[k], q0[k])) for k in range(len(semi))]
+O.engines = [wrapper.PolyEllipsoidMC(stepsPerIteration=20, threads=1)]
+O.run(3, True)
+blob, cell = O.engines[0].saveState(), list(O.cell.size)
+states = [(O.bodies[i].state.pos, O.bodies[i].state.ori) for i in ids]
+O.run()
+O.wait()
+end, steps = poses(O, ids), O.engines[0].steps
+O = t.reset()
+O.periodic = True
+O.cell.setBox(*cell)
+for k, (pos, ori) in enumerate(states):
+    b = pe.body(semi[k], x0[k], q0[k])
+    b.state.pos, b.state.ori = pos, ori
+    O.bodies.append(b)
+O.engines = [wrapper.PolyEllipsoidMC(stepsPerIteration=20, threads=1)]
+O.engines[0].loadState(blob)
+O.run()
+O.wait()
+t.check(O.engines[0].steps == steps and np.array_equal(poses(O, ids), end),
+        f"loadState(saveState()): a new scene of the same bodies ends bitwise as the original ({steps} steps)")
+try:
+    O.engines[0].loadState(b"not a snapshot")
+    t.check(False, "a damaged snapshot refused")
+except ValueError as e:
+    t.check("snapshot" in str(e).lower() or "truncated" in str(e).lower(), f"a damaged snapshot refused: {e}")
+
+# ---------------------------------------------------------------------- an edit
+def moved_after(edit):
+    O = t.reset()
+    O.periodic = True
+    O.cell.setBox(*size0)
+    ids = [O.bodies.append(pe.body(semi[k], x0[k], q0[k])) for k in range(len(semi))]
+    O.engines = [wrapper.PolyEllipsoidMC(stepsPerIteration=5)]
+    O.run(2, True)
+    b = O.bodies[ids[7]]
+    if edit:
+        b.state.pos = b.state.pos + Vector3(0.3, 0.0, 0.0)
+    O.step()
+    return np.array(list(b.state.pos)), O.engines[0]
+
+
+plain, _ = moved_after(False)
+edited, mc = moved_after(True)
+t.check(mc.restarts == 1 and mc.steps == 15 and np.linalg.norm(edited - plain) > 0.05,
+        f"a body moved between iterations is taken over (restarts {mc.restarts}, steps {mc.steps}, "
+        f"{np.linalg.norm(edited - plain):.3g} m from the unedited run)")
 
 # ---------------------------------------------------------------------- bad options
 for attr, value, named in (("growth", "bogus", "bogus"), ("tolerance", -1.0, "tolerance"),
