@@ -39,6 +39,7 @@ set(POLYELL_PY_SOURCES
   polyell/yade_bridge/measure.py
   polyell/yade_bridge/native.py
   polyell/yade_bridge/plugin.py
+  polyell/yade_bridge/relaxation.py
 )
 foreach(src IN LISTS POLYELL_PY_SOURCES)
   configure_file(${src} ${POLYELL_PY_BUILD_DIR}/${src} COPYONLY)

@@ -4,10 +4,10 @@
     yade -n -x scripts/mc_relax.py [--shape prolate] [--n 200] [--seed 1] [--out DIR] ...
     yade scripts/mc_relax.py ...            (with the 3D view; press play or O.run())
 
-polyell's C++ MonteCarloPacking does the relaxation (He et al. 1999, extended); O.bodies
-mirrors it (one PolyEllipsoid body per particle), O.engines is one PyRunner taking
---substeps MC steps per YADE iteration. O.time counts MC steps. Outputs go to --out DIR
-(see polyell.yade_bridge.cli). Exit status: 0 converged or step cap reached, 1 on error,
+The relaxation (He et al. 1999, extended) runs on the PolyEllipsoid bodies of O.bodies in
+the polyell plugin's PolyEllipsoidMC GlobalEngine (polyell's C++ MonteCarloPacking, --substeps
+MC steps per YADE iteration, poses written to the bodies' State); a PyRunner records progress.
+Outputs go to --out DIR (see polyell.yade_bridge.cli). Exit status: 0 converged or step cap reached, 1 on error,
 2 on bad options.
 """
 import argparse
@@ -15,7 +15,6 @@ import os
 import sys
 import time
 
-import numpy as np
 
 # ----------------------------------------------------------------------------- parameters
 SHAPE = "prolate"        # sphere | prolate | oblate | carrot | half-dome
@@ -26,8 +25,7 @@ TOLERANCE = 1e-4         # converged when mean overlap / (R_i + R_j) < TOLERANCE
 BOUNDARY = "periodic"    # periodic | walls
 KERNEL_TOLERANCE = 1e-5  # contact-kernel residual of the relaxation (bench/run.py knobs), -
 MAX_STEPS = 100_000      # MC step budget
-SUBSTEPS = 10            # MC steps per YADE iteration (PyRunner call)
-SYNC_PERIOD = 5          # YADE iterations between O.bodies updates
+SUBSTEPS = 10            # MC steps per YADE iteration
 DENSITY = 2650.0         # kg/m^3 (mass and inertia of the mirror bodies only)
 CHECKPOINT_EVERY = 0     # MC steps between checkpoints (0: none)
 OUT = "mc_out"
@@ -57,8 +55,6 @@ def options(argv):
     p.add_argument("--max-steps", type=positive(int), default=MAX_STEPS, help="MC step budget (steps)")
     p.add_argument("--substeps", type=positive(int), default=SUBSTEPS,
                    help="MC steps per YADE iteration (steps)")
-    p.add_argument("--sync-period", type=positive(int), default=SYNC_PERIOD,
-                   help="YADE iterations between O.bodies updates")
     p.add_argument("--density", type=positive(float), default=DENSITY,
                    help="particle density for the YADE bodies (kg/m^3)")
     p.add_argument("--threads", type=non_negative(int), default=0, help="OpenMP threads (0: default)")
@@ -86,64 +82,64 @@ def main(argv):
     O = wrapper.Omega()
     t_start = time.perf_counter()
     params = {k: v for k, v in vars(args).items()}
-    mc_options = dict(phi0=args.phi0, tolerance=args.tolerance, boundary=args.boundary,
-                      kernel_tolerance=args.kernel_tolerance, threads=args.threads)
-    steps_before = 0
+    mc_options = dict(tolerance=args.tolerance, kernel_tolerance=args.kernel_tolerance,
+                      threads=args.threads)
+    steps_before = 0  # steps done before the engine's own count began
     if args.resume:
         packing, state = cli.load_checkpoint(args.resume, "monte_carlo")
         semi_axes = packing.semi_axes
-        steps_before = int(state["steps"])
         engine_state = cli.load_engine_state(args.resume, state)
-        drv = pe.monte_carlo(semi_axes, seed=args.seed, positions=packing.positions,
-                             orientations=packing.orientations, box_lo=state["box_lo"],
-                             box_size=state["box_size"], state=engine_state, substeps=args.substeps,
-                             sync_period=args.sync_period, max_steps=max(1, args.max_steps - steps_before),
-                             density=args.density, quiet=args.quiet, **mc_options)
+        if engine_state is None:  # restarted from packing.csv: the engine counts from 0
+            steps_before = int(state["steps"])
+        r = pe.monte_carlo(semi_axes, seed=args.seed, positions=packing.positions,
+                           orientations=packing.orientations, box_lo=state["box_lo"],
+                           box_size=state["box_size"], state=engine_state,
+                           boundary=args.boundary, substeps=args.substeps, density=args.density,
+                           quiet=args.quiet, **mc_options)
     else:
         semi_axes = polyell.assembly(args.shape, args.n, args.seed)
-        drv = pe.monte_carlo(semi_axes, seed=args.seed, substeps=args.substeps,
-                             sync_period=args.sync_period, max_steps=args.max_steps,
-                             density=args.density, quiet=args.quiet, **mc_options)
+        r = pe.monte_carlo(semi_axes, seed=args.seed, phi0=args.phi0, boundary=args.boundary,
+                           substeps=args.substeps, density=args.density, quiet=args.quiet,
+                           **mc_options)
 
-    a = drv.adapter
+    def engine_state():
+        return r.engine.saveState() if r.steps > 0 or args.resume else None
+
     cli.PeriodicOutputs(
-        args.out, steps=lambda: steps_before + a.steps - a.steps0,
-        state=lambda: (a.semi_axes, *a.state()),
-        extra=lambda: {"method": "monte_carlo", "box_lo": np.asarray(a.mc.box_lo),
-                       "box_size": np.asarray(a.mc.box_size), "parameters": params},
+        args.out, steps=lambda: steps_before + r.steps,
+        state=lambda: (r.semi_axes, *r.state(), None, None),
+        extra=lambda: {"method": "monte_carlo", "box_lo": r.box()[0], "box_size": r.box()[1],
+                       "parameters": params},
         checkpoint_every=args.checkpoint_every, vtk_every=args.vtk_every,
-        engine_state=a.mc.save_state).install()
+        engine_state=engine_state).install()
     cli.install_signal_handlers()
-    reason = pe.run()
-    if cli.install_signal_handlers.received:
-        reason = "interrupted"
+    reason = r.run(max(1, args.max_steps - steps_before - r.steps))
 
-    a = drv.adapter
-    pos, ori, _, _ = a.state()
-    box_lo, box_size = np.asarray(a.mc.box_lo, float), np.asarray(a.mc.box_size, float)
+    pos, ori = r.state()
+    box_lo, box_size = r.box()
     periodic = args.boundary == "periodic"
-    phi, phi_def = packing_fraction(a.semi_axes, pos, ori, box_lo=box_lo, box_size=box_size,
+    phi, phi_def = packing_fraction(r.semi_axes, pos, ori, box_lo=box_lo, box_size=box_size,
                                     periodic=periodic)
-    contacts = dict(a.mc.contacts())
-    z, z_info, contacts = coordination(a.semi_axes, pos, ori, box_lo=box_lo, box_size=box_size,
-                                       periodic=periodic, contacts=contacts,
+    z, z_info, contacts = coordination(r.semi_axes, pos, ori, box_lo=box_lo, box_size=box_size,
+                                       periodic=periodic, contacts=r.contacts(),
                                        source="MonteCarloPacking.contacts(): gap <= 1e-2 x mean "
                                               "equivalent radius, overlaps included")
     container = (box_lo, box_lo + box_size) if not periodic else None
+    e = r.engine
     summary = {
-        "method": "monte_carlo", "shape": args.shape, "n": int(len(a.semi_axes)), "seed": args.seed,
+        "method": "monte_carlo", "shape": args.shape, "n": int(len(r.semi_axes)), "seed": args.seed,
         "engine": "polyell", "packing_fraction": phi, "packing_fraction_definition": phi_def,
-        "box_packing_fraction": float(a.mc.packing_fraction),
+        "box_packing_fraction": float(e.packingFraction),
         "coordination_number": z, "coordination": z_info,
-        "steps": steps_before + a.steps - a.steps0, "converged": bool(a.mc.converged),
-        "mean_relative_overlap": float(a.mc.mean_relative_overlap),
+        "steps": steps_before + r.steps, "converged": r.converged,
+        "mean_relative_overlap": float(e.meanOverlap),
         "stop_reason": reason, "wall_seconds": time.perf_counter() - t_start,
         "box_lo": box_lo, "box_size": box_size, "boundary": args.boundary,
         "yade": {"iterations": int(O.iter), "time": float(O.time), "dt": float(O.dt),
-                 "syncs": drv.syncs},
+                 "engine": "PolyEllipsoidMC"},
         "parameters": params,
     }
-    cli.write_outputs(args.out, semi_axes=a.semi_axes, positions=pos, orientations=ori,
+    cli.write_outputs(args.out, semi_axes=r.semi_axes, positions=pos, orientations=ori,
                       contacts=contacts, summary=summary, container=container, vtk=not args.no_vtk)
     if not args.quiet:
         print(f"[polyell] {reason}: phi = {phi}, Z = {z:.3f}, steps = {summary['steps']}, "

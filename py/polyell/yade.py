@@ -1,7 +1,7 @@
 # SPDX-License-Identifier: MIT
 """polyell inside YADE: ``import polyell.yade as pe`` (in ``yade`` or a ``yade -x`` script).
 
-    pe.monte_carlo(semi_axes, seed=1)          # MC relaxation mirrored in O.bodies
+    pe.monte_carlo(semi_axes, seed=1).run()    # MC relaxation of O.bodies (PolyEllipsoidMC)
     pe.deposition(semi_axes, seed=1)           # DEM gravitational deposition
     pe.dem(semi_axes, positions, orientations, container=(lo, hi))
     pe.run()                                   # O.run() until rest/convergence; reason
@@ -25,9 +25,10 @@ from polyell.yade_bridge.bodies import body, centroid_pose, shape_pose
 from polyell.yade_bridge.driver import Driver, attach, current, rebuild, run, sync
 from polyell.yade_bridge.measure import coordination, packing_fraction as _packing_fraction
 from polyell.yade_bridge.plugin import engines, require_plugin, time_step
+from polyell.yade_bridge.relaxation import Relaxation, monte_carlo
 
-__all__ = ["Driver", "attach", "body", "centroid_pose", "coordination_number", "current", "dem",
-           "deposition", "engines", "monte_carlo", "native_deposition", "packing",
+__all__ = ["Driver", "Relaxation", "attach", "body", "centroid_pose", "coordination_number",
+           "current", "dem", "deposition", "engines", "monte_carlo", "native_deposition", "packing",
            "packing_fraction", "reattach", "rebuild", "require_plugin", "run", "shape_pose", "sync",
            "time_step"]
 
@@ -43,58 +44,6 @@ def _api():
             return v if v is not None else getattr(_core, name)
 
     return _Api()
-
-
-_MC_OPTIONS = ("phi0", "boundary", "weight", "combine", "update", "rotation", "growth",
-               "growth_rate", "growth_window", "growth_progress", "tolerance", "relaxation",
-               "max_rotation", "skin", "max_skin", "kernel_tolerance", "threads")
-
-
-def monte_carlo(semi_axes, seed: int = 0, *, density: float = 2650.0, substeps: int = 10,
-                sync_period: int = 5, max_steps: int = 100_000, plot_period: int = 1,
-                progress_seconds: float = 5.0, quiet: bool = False, positions=None,
-                orientations=None, box_lo=None, box_size=None, state: bytes | None = None,
-                **mc_options) -> Driver:
-    """Build a polyell.MonteCarloPacking (options as its constructor), mirror and attach it.
-
-    state: a MonteCarloPacking.save_state() snapshot (a checkpoint's state-*.bin) to continue
-    from: the relaxation goes on bitwise as the one that wrote it (same thread count);
-    ValueError if it was written for other semi-axes or options.
-
-    O.time counts MC steps (O.dt = substeps). With boundary="walls" the box is drawn as
-    YADE Box walls that follow the box as it grows.
-    """
-    polyell = _api()
-
-    bad = sorted(set(mc_options) - set(_MC_OPTIONS))
-    if bad:
-        raise ValueError(f"unknown Monte Carlo option(s) {bad}; known: {list(_MC_OPTIONS)}")
-
-    def make(pos, ori, lo, size, axes):
-        return polyell.MonteCarloPacking(axes, seed=seed, positions=pos, orientations=ori,
-                                         box_lo=lo, box_size=size, **mc_options)
-
-    if positions is None:
-        mc = polyell.MonteCarloPacking(semi_axes, seed=seed, **mc_options)
-    else:
-        mc = make(positions, orientations, box_lo, box_size, semi_axes)
-    if state is not None:
-        mc.load_state(bytes(state))
-    container = None
-    if mc_options.get("boundary") == "walls":
-        lo = np.asarray(mc.box_lo, float)
-        container = (lo, lo + np.asarray(mc.box_size, float))
-    drv = attach(mc, density=density, container=container, open_top=False, substeps=substeps,
-                 sync_period=sync_period, plot_period=plot_period,
-                 progress_seconds=progress_seconds, quiet=quiet, max_steps=max_steps,
-                 tolerance=mc_options.get("tolerance", 1e-4),
-                 recipe={"builder": "monte_carlo", "seed": int(seed), "density": density,
-                         "mc_options": mc_options})
-    drv.adapter._rebuild = make
-    # Rebuilding after deletions uses the box as it is then (it grows during the run).
-    drv.factory = lambda pos, ori, vel, ang, axes: make(pos, ori, *drv.adapter.box(), axes)
-    _set_plots({"steps": ("overlap",), "steps ": ("packing_fraction",)})
-    return drv
 
 
 def _container_bounds(scene):
@@ -238,25 +187,11 @@ def reattach() -> Driver:
     mirror, kind = Mirror.from_tags()
     pos, ori, vel, ang, _ = mirror.read()
     stop = dict(recipe.get("stop_options", {}))
-    if recipe["builder"] == "monte_carlo":
-        polyell = _api()
-        box_lo, box_size = json.loads(O.tags[driver.BOX_TAG])
-        opts = recipe["mc_options"]
-
-        def make(p, q, lo, size, axes):
-            return polyell.MonteCarloPacking(axes, seed=recipe["seed"], positions=p,
-                                             orientations=q, box_lo=lo, box_size=size, **opts)
-
-        engine = make(pos, ori, box_lo, box_size, mirror.semi_axes)
-        adapter = adapter_for(engine, semi_axes=mirror.semi_axes, rebuild=make, **stop)
-        factory = None
-    else:
-        lo, hi = recipe["container"]
-        make = _dem_factory(recipe["material"], np.asarray(lo), np.asarray(hi),
-                            recipe["scene_options"])
-        engine = make(pos, ori, vel, ang, mirror.semi_axes)
-        adapter = adapter_for(engine, semi_axes=mirror.semi_axes, **stop)
-        factory = make
+    lo, hi = recipe["container"]
+    make = _dem_factory(recipe["material"], np.asarray(lo), np.asarray(hi), recipe["scene_options"])
+    engine = make(pos, ori, vel, ang, mirror.semi_axes)
+    adapter = adapter_for(engine, semi_axes=mirror.semi_axes, **stop)
+    factory = make
     drv = Driver(adapter, mirror, recipe["substeps"], recipe["sync_period"],
                  recipe["plot_period"], recipe["progress_seconds"], factory=factory)
     driver.set_current(drv)
@@ -284,17 +219,11 @@ def packing():
 
     m = current().mirror
     pos, ori, vel, ang, _ = m.read()
-    dem_like = current().adapter.kind == "dem"
-    return Packing(m.semi_axes, pos, ori, vel if dem_like else None, ang if dem_like else None)
+    return Packing(m.semi_axes, pos, ori, vel, ang)
 
 
 def _box():
-    drv = current()
-    a = drv.adapter
-    if a.kind == "mc":
-        lo = np.asarray(a.mc.box_lo, float)
-        return lo, np.asarray(a.mc.box_size, float), drv.mirror.container is None
-    lo, hi = (np.asarray(v, float) for v in drv.mirror.container)
+    lo, hi = (np.asarray(v, float) for v in current().mirror.container)
     return lo, hi - lo, False
 
 

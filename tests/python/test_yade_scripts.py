@@ -116,9 +116,9 @@ def test_mc_resume_continues_from_checkpoint(mc_dir, tmp_path):
     assert summary["steps"] > state["steps"] and summary["converged"]
 
 
-@pytest.mark.parametrize("kind", ["mc", pytest.param("dem", marks=needs_dem)])
-def test_mirror_follows_engine(kind):
-    _ok(yade(os.path.join(YADE_TESTS, "mirror_check.py"), kind))
+@needs_dem
+def test_mirror_follows_engine():
+    _ok(yade(os.path.join(YADE_TESTS, "mirror_check.py"), "dem"))
 
 
 def _check_deposit(out, n):
@@ -272,12 +272,13 @@ def test_bad_from_file_names_file_and_line(mc_dir, tmp_path):
 
 
 def test_sigterm_keeps_checkpoint_and_writes_outputs(tmp_path):
-    at = _interrupt("mc_relax.py", ["--n", 150], tmp_path, 20)  # asserts the exit status 143
+    # 1000 particles: the relaxation runs ~1 s, long enough for the signal to land mid-run.
+    at = _interrupt("mc_relax.py", ["--n", 1000], tmp_path, 20)  # asserts the exit status 143
     summary = json.loads((tmp_path / "summary.json").read_text())
     assert summary["stop_reason"] == "interrupted"
     ck = json.loads((tmp_path / "checkpoint" / "state.json").read_text())
     assert ck["steps"] == at >= 20
-    assert io.read_packing(tmp_path / "checkpoint" / "packing.csv").n == 150
+    assert io.read_packing(tmp_path / "checkpoint" / "packing.csv").n == 1000
     assert not [f for f in os.listdir(tmp_path) if f.endswith(".tmp")]
 
 
@@ -308,7 +309,7 @@ def _interrupt(script, args, out, checkpoint_steps):
 @pytest.mark.parametrize("script, args, every", [
     pytest.param("deposit.py", ["--shape", "carrot", "--n", 60, "--seed", 3, "--max-steps", 6000],
                  500, marks=needs_dem, id="dem"),
-    pytest.param("mc_relax.py", ["--shape", "half-dome", "--n", 300, "--seed", 5], 10, id="mc"),
+    pytest.param("mc_relax.py", ["--shape", "half-dome", "--n", 1000, "--seed", 5], 10, id="mc"),
 ])
 def test_resumed_run_matches_uninterrupted(script, args, every, tmp_path):
     ref, cut = tmp_path / "ref", tmp_path / "cut"

@@ -3,8 +3,9 @@
 
     xvfb-run -a -s "-screen 0 1024x768x24" yade -x tests/yade/gui_snapshot.py OUT.png [shape] [n]
 
-Builds a Monte Carlo packing in a walled box (PolyEllipsoid bodies drawn by Gl1_PolyEllipsoid,
-Box walls), runs it to convergence, opens the 3D view and saves a PNG of it (qt_snapshot.py).
+Relaxes a Monte Carlo packing in a box of hard walls (PolyEllipsoid bodies drawn by
+Gl1_PolyEllipsoid, PolyEllipsoidMC) to convergence, opens the 3D view and saves a PNG of it
+(qt_snapshot.py).
 Exit 0 when the PNG exists and particles cover > 5% of it.
 """
 import os
@@ -23,8 +24,8 @@ shape = sys.argv[2] if len(sys.argv) > 2 else "carrot"
 n = int(sys.argv[3]) if len(sys.argv) > 3 else 12
 
 O = wrapper.Omega()
-pe.monte_carlo(polyell.assembly(shape, n, 3), seed=3, boundary="walls", quiet=True)
-print("stop:", pe.run(), flush=True)
+print("stop:", pe.monte_carlo(polyell.assembly(shape, n, 3), seed=3, boundary="walls", quiet=True).run(),
+      flush=True)
 
 view = qt.View()
 view.showEntireScene()

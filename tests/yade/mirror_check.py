@@ -1,12 +1,13 @@
 # SPDX-License-Identifier: MIT
-"""In-YADE checks of the O.bodies mirror: yade -n -x tests/yade/mirror_check.py mc|dem
+"""In-YADE checks of the O.bodies mirror of polyell's DEM engine driven by a PyRunner:
+yade -n -x tests/yade/mirror_check.py dem (the Monte Carlo relaxation is the PolyEllipsoidMC
+GlobalEngine: tests/yade/plugin_mc.py)
 
 - after a run, every body's pos/ori equals the engine's centroid/orientation (x shape->body);
 - mass and inertia are density x the exact volume / principal moments;
-- O.time equals the engine's time (DEM: s; MC: steps), O.iter the number of calls;
+- O.time equals the engine's time, O.iter the number of calls;
 - a body the user moves between runs is pushed to the engine;
 - a deleted body stops the next run with a message naming it; rebuild() drops it;
-- a walled MC box keeps every particle inside;
 - the scene survives O.save / O.load with its polyell tags.
 Prints "MIRROR OK" and exits 0 on success; an AssertionError exits 1.
 """
@@ -24,12 +25,9 @@ from polyell.yade_bridge import frames
 from polyell.yade_bridge.bodies import Mirror
 
 O = wrapper.Omega()
-kind = sys.argv[1] if len(sys.argv) > 1 else "mc"
+kind = "dem"
 a = polyell.assembly("half-dome", 8, 5)
-if kind == "mc":
-    drv = pe.monte_carlo(a, seed=5, boundary="walls", substeps=7, sync_period=3, quiet=True)
-else:
-    drv = pe.deposition(a, seed=5, substeps=50, sync_period=3, quiet=True, max_steps=3000)
+drv = pe.deposition(a, seed=5, substeps=50, sync_period=3, quiet=True, max_steps=3000)
 m = drv.mirror
 
 # 1. An O.run(N) that stops mid-way syncs at its last iteration.
@@ -40,7 +38,7 @@ assert np.array_equal(got_pos, pos), np.abs(got_pos - pos).max()
 assert np.allclose(np.abs(np.einsum("ij,ij->i", got_ori, ori)), 1.0, atol=1e-12, rtol=0)
 if vel is not None:
     assert np.array_equal(got_vel, vel) and np.array_equal(got_ang, ang)
-t_engine = drv.adapter.steps if kind == "mc" else float(drv.adapter.scene.time)
+t_engine = float(drv.adapter.scene.time)
 assert abs(O.time - t_engine) <= 1e-9 * max(1.0, abs(t_engine)), (O.time, t_engine)
 assert O.iter == 4, O.iter
 
@@ -74,19 +72,9 @@ assert pe.rebuild() == [5] and m.n == 7
 pe.run(2)
 assert drv.adapter.state()[0].shape == (7, 3)
 
-# 5. Run to the end; in a walled box every particle stays inside (to the overlap tolerance).
+# 5. Run to the end.
 reason = pe.run()
-assert reason in ("converged", "rest", "step_cap"), reason
-if kind == "mc":
-    lo = np.asarray(drv.adapter.mc.box_lo)
-    hi = lo + np.asarray(drv.adapter.mc.box_size)
-    p = pe.packing()
-    rot = frames.quat_to_matrix(p.orientations)
-    for k, row in enumerate(p.semi_axes):
-        s = polyell.PolyEllipsoid(row)
-        blo, bhi = s.aabb(p.positions[k] - rot[k] @ np.asarray(s.centroid), p.orientations[k])
-        tol = 1e-2 * float(row.max())
-        assert np.all(np.asarray(blo) >= lo - tol) and np.all(np.asarray(bhi) <= hi + tol), k
+assert reason in ("rest", "step_cap"), reason
 
 # 6. O.save / O.load keep the mapping.
 path = os.path.join(tempfile.mkdtemp(), "scene.yade.gz")

@@ -14,7 +14,6 @@
 - the class attributes (volume, centroid, principal frame, inertia) and body()/shape_pose()
   round trip; bad semi-axes raise ValueError naming the axis.
 """
-import math
 import os
 import sys
 

@@ -15,7 +15,7 @@ sys.path.insert(0, os.path.dirname(os.path.abspath(sys.argv[0])))
 import qt_snapshot  # noqa: E402  (tests/yade/qt_snapshot.py)
 
 import polyell.yade as pe
-from yade import qt, utils, wrapper
+from yade import qt, wrapper
 from yade.minieigenHP import Vector3
 
 out = os.path.abspath(sys.argv[1] if len(sys.argv) > 1 else "shapes.png")

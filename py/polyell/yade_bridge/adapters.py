@@ -16,7 +16,7 @@ import math
 
 import numpy as np
 
-__all__ = ["DemAdapter", "McAdapter", "adapter_for"]
+__all__ = ["DemAdapter", "adapter_for"]
 
 
 class DemAdapter:
@@ -97,9 +97,6 @@ class DemAdapter:
     def time_per_call(self, k: int) -> float:
         return float(self.scene.dt) * k
 
-    def box(self):
-        return None  # the container is fixed
-
     def plot_data(self) -> dict:
         e = self.scene.energy()
         out = {k: float(v) for k, v in dict(e).items() if np.isscalar(v)}
@@ -121,93 +118,6 @@ class DemAdapter:
         return None  # no honest forecast of when a deposit comes to rest
 
 
-class McAdapter:
-    kind = "mc"
-
-    def __init__(self, mc, semi_axes=None, max_steps=100_000, rebuild=None, tolerance=None):
-        self.mc = mc
-        self.tolerance = tolerance
-        self.max_steps = int(max_steps)
-        self.steps0 = int(mc.steps)
-        self.offset = 0  # steps done by engines replaced on edits
-        self.reason = None
-        self._rebuild = rebuild  # callable(positions, orientations, box_lo, box_size, semi_axes)
-
-    @property
-    def semi_axes(self):
-        return np.asarray(self.mc.semi_axes, float)
-
-    @property
-    def steps(self) -> int:
-        return self.offset + int(self.mc.steps)
-
-    def advance(self, k: int) -> int:
-        k = min(int(k), self.steps0 + self.max_steps - self.steps)
-        if self.mc.converged:
-            self.reason = "converged"
-            return 0
-        if k <= 0:
-            self.reason = "step_cap"
-            return 0
-        taken = int(self.mc.step(k))
-        if self.mc.converged:
-            self.reason = "converged"
-        elif self.steps >= self.steps0 + self.max_steps:
-            self.reason = "step_cap"
-        return taken
-
-    def finished(self):
-        return self.reason
-
-    def state(self):
-        return np.asarray(self.mc.positions, float), np.asarray(self.mc.orientations, float), None, None
-
-    def set_state(self, positions=None, orientations=None, velocities=None, angular_velocities=None,
-                  semi_axes=None):
-        if self._rebuild is None:
-            raise RuntimeError("this Monte Carlo engine cannot take edited particle states")
-        pos, ori, _, _ = self.state()
-        pos = pos if positions is None else positions
-        ori = ori if orientations is None else orientations
-        self.offset += int(self.mc.steps)
-        self.mc = self._rebuild(pos, ori, np.asarray(self.mc.box_lo, float),
-                                np.asarray(self.mc.box_size, float),
-                                self.semi_axes if semi_axes is None else semi_axes)
-        self.reason = None
-
-    def time_per_call(self, k: int) -> float:
-        return float(k)  # O.time counts Monte Carlo steps
-
-    def box(self):
-        """(box_lo, box_size) now: the box may grow during the run."""
-        return np.asarray(self.mc.box_lo, float), np.asarray(self.mc.box_size, float)
-
-    def plot_data(self) -> dict:
-        eps = float(self.mc.mean_relative_overlap)
-        return {"overlap": eps if math.isfinite(eps) else 0.0,
-                "packing_fraction": float(self.mc.packing_fraction)}
-
-    def progress(self) -> str:
-        return (f"MC step {self.steps}  mean relative overlap={float(self.mc.mean_relative_overlap):.3e}  "
-                f"phi_box={float(self.mc.packing_fraction):.4f}  "
-                f"overlapping pairs={int(getattr(self.mc, 'overlap_count', -1))}")
-
-    def budget_fraction(self) -> float:
-        return (self.steps - self.steps0) / max(1, self.max_steps)
-
-    def steps_left(self):
-        """Steps to convergence, extrapolating log(overlap) over the last 50 steps; None if
-        the overlap is not falling."""
-        h = np.asarray(self.mc.overlap_history, float)[-50:]
-        h = h[np.isfinite(h) & (h > 0)]
-        if self.tolerance is None or len(h) < 10:
-            return None
-        slope = np.polyfit(np.arange(len(h)), np.log(h), 1)[0]
-        if not slope < 0:
-            return None
-        return max(0.0, (math.log(self.tolerance) - math.log(h[-1])) / slope)
-
-
 def _assign(obj, name: str, value) -> None:
     """obj.name = value, or obj.set_name(value) / the C++ spelling set_centroids."""
     aliases = {"positions": ("positions", "centroids")}.get(name, (name,))
@@ -224,8 +134,7 @@ def _assign(obj, name: str, value) -> None:
 
 def adapter_for(engine, **options):
     name = type(engine).__name__
-    if name == "MonteCarloPacking":
-        return McAdapter(engine, **options)
     if name == "DemScene":
         return DemAdapter(engine, **options)
-    raise TypeError(f"expected a polyell DemScene or MonteCarloPacking, got {name}")
+    raise TypeError(f"expected a polyell DemScene (the Monte Carlo relaxation runs in the "
+                    f"PolyEllipsoidMC GlobalEngine: polyell.yade.monte_carlo), got {name}")

@@ -170,20 +170,6 @@ class Mirror:
         self.container = (np.asarray(lo, float).tolist(), np.asarray(hi, float).tolist())
         return self.wall_ids
 
-    def move_container(self, lo, hi) -> None:
-        """Resize the walls to the box [lo, hi] (a Monte Carlo box grows)."""
-        from yade import wrapper  # noqa: PLC0415
-
-        if np.allclose(self.container, [np.asarray(lo), np.asarray(hi)], rtol=0, atol=0):
-            return
-        O = wrapper.Omega()
-        for w, (c, e) in zip(self.wall_ids, self._wall_specs(lo, hi)):
-            b = O.bodies[w]
-            if b is not None:
-                b.state.pos = frames.to_vector3(c)
-                b.shape.extents = frames.to_vector3(e)
-        self.container = (np.asarray(lo, float).tolist(), np.asarray(hi, float).tolist())
-
     def _wall_specs(self, lo, hi):
         """(centre, half extents) of the floor, the four sides and (closed box) the lid."""
         lo, hi = np.asarray(lo, float), np.asarray(hi, float)

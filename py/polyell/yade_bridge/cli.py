@@ -123,13 +123,13 @@ def install_signal_handlers() -> None:
 def save_state(path) -> None:
     """O.save() atomically (YADE writes in place, so save to a temporary name first).
 
-    Engines labelled "checkpoint" call functions of the running script: they are dropped
-    first, so the saved scene runs on in a fresh session (``yade scene.yade.gz``).
+    Engines labelled "checkpoint" or "monitor" call objects of the running script: they are
+    dropped first, so the saved scene runs on in a fresh session (``yade scene.yade.gz``).
     """
     from yade import wrapper  # noqa: PLC0415
 
     O = wrapper.Omega()
-    O.engines = [e for e in O.engines if getattr(e, "label", "") != "checkpoint"]
+    O.engines = [e for e in O.engines if getattr(e, "label", "") not in ("checkpoint", "monitor")]
     path = os.fspath(path)
     folder = os.path.dirname(os.path.abspath(path))
     os.makedirs(folder, exist_ok=True)

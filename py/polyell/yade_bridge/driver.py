@@ -25,11 +25,10 @@ import numpy as np
 from polyell.yade_bridge.adapters import adapter_for
 from polyell.yade_bridge.bodies import DeletedBodiesError, Mirror
 
-__all__ = ["BOX_TAG", "Driver", "RECIPE_TAG", "attach", "current", "rebuild", "run",
+__all__ = ["Driver", "RECIPE_TAG", "attach", "current", "rebuild", "run",
            "set_current", "sync", "tick"]
 
 RECIPE_TAG = "polyell.recipe"
-BOX_TAG = "polyell.box"
 _COMMAND = "import polyell.yade_bridge.driver as _polyell_driver; _polyell_driver.tick()"
 _current: "Driver | None" = None
 
@@ -144,18 +143,10 @@ class Driver:
     # ---------------------------------------------------------------- state transfer
 
     def sync(self) -> None:
-        """Engine -> O.bodies now (and the engine's box to O.tags, for O.save)."""
+        """Engine -> O.bodies now."""
         pos, ori, vel, ang = self.adapter.state()
         self.mirror.write(pos, ori, vel, ang)
         self.syncs += 1
-        box = self.adapter.box()
-        if box is not None:
-            from yade import wrapper  # noqa: PLC0415
-
-            lo, size = (np.asarray(b, float) for b in box)
-            wrapper.Omega().tags[BOX_TAG] = json.dumps([lo.tolist(), size.tolist()])
-            if self.mirror.container is not None:
-                self.mirror.move_container(lo, lo + size)
 
     def push_edits(self) -> int:
         """Bodies the user moved/turned since the last sync -> engine. Returns how many."""
