@@ -31,10 +31,9 @@ set(POLYELL_PY_SOURCES
   polyell/study.py
   polyell/yade.py
   polyell/yade_bridge/__init__.py
-  polyell/yade_bridge/adapters.py
   polyell/yade_bridge/bodies.py
   polyell/yade_bridge/cli.py
-  polyell/yade_bridge/driver.py
+  polyell/yade_bridge/deposition.py
   polyell/yade_bridge/frames.py
   polyell/yade_bridge/measure.py
   polyell/yade_bridge/native.py

@@ -6,8 +6,8 @@
     yade -n -x scripts/deposit.py --engine yade      (YADE's own engines, same particles)
 
 --engine polyell (default): polyell's C++ DemScene (Hertz-Mindlin, exact poly-ellipsoid
-contacts) driven by one PyRunner, --substeps DEM steps per YADE iteration; O.bodies mirrors
-it. --engine yade: YADE's own loop (collider, interaction loop, NewtonIntegrator) on
+contacts) on the PolyEllipsoid bodies of O.bodies in the plugin's PolyEllipsoidDeposition
+GlobalEngine, --substeps DEM steps per YADE iteration, State written back in C++. --engine yade: YADE's own loop (collider, interaction loop, NewtonIntegrator) on
 PolyEllipsoid bodies with the polyell plugin's functors, every shape; --law polyell (the same
 Hertz-Mindlin as polyell's engine, stiffness following the local curvature) or yade (YADE's
 Ip2_FrictMat_FrictMat_MindlinPhys + Law2_ScGeom_MindlinPhys_Mindlin, stiffness fixed at
@@ -42,8 +42,7 @@ GRAVITY = 9.81             # m/s^2, along -z
 UNBALANCED_FORCE = 1e-2    # rest when YADE's unbalanced-force ratio is below this (-)
 MAX_SPEED = None           # rest speed, m/s; None: 1e-2 sqrt(g <d>)
 MAX_STEPS = 400_000        # DEM step budget
-SUBSTEPS = 200             # DEM steps per YADE iteration (PyRunner call)
-SYNC_PERIOD = 5            # YADE iterations between O.bodies updates
+SUBSTEPS = 200             # DEM steps per YADE iteration
 CHECKPOINT_EVERY = 0       # DEM steps between checkpoints (0: none)
 MAX_START_OVERLAP = 0.02   # --from: refuse pair overlaps beyond this x (R_i + R_j) (-)
 OUT = "deposit_out"
@@ -94,8 +93,6 @@ def options(argv):
     p.add_argument("--max-steps", type=positive(int), default=MAX_STEPS, help="DEM step budget (steps)")
     p.add_argument("--substeps", type=positive(int), default=SUBSTEPS,
                    help="DEM steps per YADE iteration (polyell engine) (steps)")
-    p.add_argument("--sync-period", type=positive(int), default=SYNC_PERIOD,
-                   help="YADE iterations between O.bodies updates")
     p.add_argument("--threads", type=non_negative(int), default=0, help="OpenMP threads (0: default)")
     p.add_argument("--max-start-overlap", type=non_negative(float), default=MAX_START_OVERLAP,
                    help="--from: largest allowed start overlap / (R_i + R_j) (-)")
@@ -229,33 +226,31 @@ def main(argv):
                     friction=args.friction, restitution=args.restitution)
 
     if args.engine == "polyell":
-        drv = pe.dem(a, pos, ori, container=container, velocities=vel, angular_velocities=ang,
-                     local_damping=args.local_damping, rolling_friction=args.rolling_friction,
-                     rolling_damping=args.rolling_damping, substeps=args.substeps,
-                     sync_period=args.sync_period, max_speed=args.max_speed,
-                     unbalanced_force=args.unbalanced_force,
-                     max_steps=max(1, args.max_steps - steps_before), quiet=args.quiet,
-                     state=engine_state, **dem_scene_options(args, gravity), **material)
-        ad = drv.adapter
+        d = pe.dem(a, pos, ori, container=container, velocities=vel, angular_velocities=ang,
+                   state=engine_state, local_damping=args.local_damping,
+                   rolling_friction=args.rolling_friction, rolling_damping=args.rolling_damping,
+                   substeps=args.substeps, max_speed=args.max_speed,
+                   unbalanced_force=args.unbalanced_force, gravity=gravity, threads=args.threads,
+                   quiet=args.quiet, **material)
+        if engine_state is not None:
+            steps_before = 0  # the engine's count goes on from the snapshot's
         cli.PeriodicOutputs(
-            args.out, steps=lambda: steps_before + ad.steps - ad.steps0,
-            state=lambda: (a, *ad.state()),
+            args.out, steps=lambda: steps_before + d.steps,
+            state=lambda: (a, *d.state()),
             extra=lambda: {"method": "dem_deposition", "shape": shape,
                            "container_lo": container[0], "container_hi": container[1],
                            "parameters": params},
             checkpoint_every=args.checkpoint_every, vtk_every=args.vtk_every,
-            engine_state=ad.scene.save_state).install()
+            engine_state=lambda: d.engine.saveState() if d.steps else None).install()
         cli.install_signal_handlers()
-        reason = pe.run()
-        adapter = drv.adapter
-        pos, ori, vel, ang = adapter.state()
-        raw = dict(adapter.scene.contacts())
-        contacts = {"i": raw["i"], "j": raw["j"], "point": raw["point"], "normal": raw["normal"],
-                    "depth": raw["depth"], "force": raw["force"]}
-        steps = steps_before + adapter.steps - adapter.steps0
-        extra = {"dt": float(adapter.scene.dt), "energy": dict(adapter.scene.energy()),
-                 "unbalanced_force": float(adapter.scene.unbalanced_force()),
-                 "max_speed": float(adapter.scene.max_speed()), "syncs": drv.syncs}
+        reason = d.run(max(1, args.max_steps - steps_before - d.steps))
+        pos, ori, vel, ang = d.state()
+        contacts = d.contacts()
+        steps = steps_before + d.steps
+        e = d.engine
+        extra = {"dt": float(e.dtStep), "energy": {k: float(v) for k, v in dict(e.energy()).items()},
+                 "unbalanced_force": float(e.unbalanced), "max_speed": float(e.speed),
+                 "engine": "PolyEllipsoidDeposition"}
     else:
         sc = native.deposition(a, pos, ori, container=container, gravity=gravity,
                                local_damping=args.local_damping, law=args.law,
@@ -300,11 +295,6 @@ def main(argv):
               f"outputs in {os.path.abspath(args.out)}", flush=True)
     if reason == "interrupted":
         sys.exit(128 + int(cli.install_signal_handlers.received))
-
-
-def dem_scene_options(args, gravity):
-    """Scene options polyell.DemScene takes (gravity, threads) when it accepts them."""
-    return {"gravity": gravity, "threads": args.threads}
 
 
 if __name__ == "__main__":

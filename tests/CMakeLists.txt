@@ -38,7 +38,8 @@ if(POLYELL_BUILD_PYTHON)
     set(_threads_dynamics 2)
     set(_threads_mc 1)
     set(_threads_deposition 1)
-    foreach(name contacts dynamics mc deposition)
+    set(_threads_bridge 1)
+    foreach(name contacts dynamics mc deposition bridge)
       add_test(NAME yade_plugin_${name}
                COMMAND ${POLYELL_YADE_EXECUTABLE} -n -j ${_threads_${name}} -x
                        ${CMAKE_CURRENT_SOURCE_DIR}/yade/plugin_${name}.py)

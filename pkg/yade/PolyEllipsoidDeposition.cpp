@@ -96,7 +96,7 @@ void PolyEllipsoidDeposition::start()
 		throw std::invalid_argument(name + e.what());
 	}
 	snapshot.clear();
-	stopReason.clear();
+	if (!resuming) stopReason.clear(); // a loaded deposit that had ended stays ended
 	lastPos.clear();
 }
 
@@ -154,6 +154,7 @@ void PolyEllipsoidDeposition::action()
 		polyellBody(id, scene, "PolyEllipsoidDeposition"); // none erased
 	if (!lastPos.empty()) readEdits();
 	const double t0 = dem->time();
+	if (stopReason == "step_cap" && dem->iteration() < maxSteps) stopReason.clear(); // the cap was raised
 	if (stopReason.empty()) {
 		polyell::RestCriterion rest;
 		rest.max_speed        = maxSpeed;
@@ -184,6 +185,32 @@ boost::python::dict PolyEllipsoidDeposition::energy_py() const
 	d["dissipated_friction"] = e.dissipated_friction;
 	d["dissipated_local"]    = e.dissipated_local;
 	d["total"]               = e.total();
+	return d;
+}
+
+boost::python::dict PolyEllipsoidDeposition::contacts_py() const
+{
+	namespace py = boost::python;
+	py::list i, j, point, normal, depth, force, sliding;
+	if (dem) {
+		for (const polyell::ContactRecord& c : dem->contacts()) {
+			i.append(c.i);
+			j.append(c.j);
+			point.append(toEigen(c.point));
+			normal.append(toEigen(c.normal));
+			depth.append(c.depth);
+			force.append(toEigen(c.force));
+			sliding.append(c.sliding);
+		}
+	}
+	py::dict d;
+	d["i"]       = i;
+	d["j"]       = j;
+	d["point"]   = point;
+	d["normal"]  = normal;
+	d["depth"]   = depth;
+	d["force"]   = force;
+	d["sliding"] = sliding;
 	return d;
 }
 

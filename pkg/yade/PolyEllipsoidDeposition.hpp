@@ -32,6 +32,9 @@ public:
 	/// Forget the scene: the next step builds a new one from the bodies as they are then.
 	void                reset();
 	boost::python::dict energy_py() const;
+	/// The contacts now (DemScene.contacts): a dict of lists, particles by their index in
+	/// bodyIds, walls j = -1 - k by their index in wallIds.
+	boost::python::dict contacts_py() const;
 	/// The scene's snapshot (DemScene.save_state) as Python bytes.
 	boost::python::object saveState_py();
 	/// Continue from a snapshot of the same bodies, material, walls and options (a checkpoint):
@@ -51,13 +54,13 @@ public:
 		((int,threads,polyell::SceneOptions().threads,,"OpenMP threads (0: the OpenMP default); results do not depend on it."))
 		((Real,unbalancedForce,polyell::RestCriterion().unbalanced_force,,"Rest: YADE's unbalanced-force ratio below this (-)."))
 		((Real,maxSpeed,polyell::RestCriterion().max_speed,,"Rest: every particle slower than this [m/s] (< 0: 1e-2 sqrt(g d_mean))."))
-		((long,maxSteps,2000000,,"Step cap of the deposit (steps)."))
+		((long,maxSteps,2000000,,"Step cap of the deposit (steps); raising it lets a deposit stopped at the cap go on."))
 		((bool,stopAtEnd,true,,"Stop the simulation after the iteration in which the deposit ends (rest, step cap, blow-up)."))
-		((long,steps,0,(Attr::readonly|Attr::noSave),"DEM steps done."))
-		((Real,dtStep,NaN,(Attr::readonly|Attr::noSave),"The DEM time step [s] (it may shrink to the contacts' stability limit)."))
-		((string,stopReason,"",(Attr::readonly|Attr::noSave),"``rest``, ``step_cap``, ``blow_up: ...`` or ``unstable: ...`` once the deposit has ended, else empty."))
-		((Real,unbalanced,NaN,(Attr::readonly|Attr::noSave),"YADE's unbalanced-force ratio now (-)."))
-		((Real,speed,NaN,(Attr::readonly|Attr::noSave),"The largest particle speed now [m/s]."))
+		((long,steps,0,Attr::readonly,"DEM steps done."))
+		((Real,dtStep,NaN,Attr::readonly,"The DEM time step [s] (it may shrink to the contacts' stability limit)."))
+		((string,stopReason,"",Attr::readonly,"``rest``, ``step_cap``, ``blow_up: ...`` or ``unstable: ...`` once the deposit has ended, else empty."))
+		((Real,unbalanced,NaN,Attr::readonly,"YADE's unbalanced-force ratio now (-)."))
+		((Real,speed,NaN,Attr::readonly,"The largest particle speed now [m/s]."))
 		((vector<Body::id_t>,bodyIds,,Attr::readonly,"The bodies deposited, in the engine's particle order."))
 		((vector<Body::id_t>,wallIds,,Attr::readonly,"The Wall bodies used as the container."))
 		((string,snapshot,"",Attr::hidden,"The scene's state at O.save (DemScene.save_state), base64."))
@@ -65,6 +68,7 @@ public:
 		/*ctor*/,
 		/*py*/ .def("reset",&PolyEllipsoidDeposition::reset,"Forget the scene: the next step builds a new one from the bodies as they are then.")
 		.def("energy",&PolyEllipsoidDeposition::energy_py,"The energy budget [J]: kinetic, potential, elastic, dissipated_damping, dissipated_friction, dissipated_local, total (conserved).")
+		.def("contacts",&PolyEllipsoidDeposition::contacts_py,"The contacts now, as lists in a dict: ``i``, ``j`` (particles by their index in :yref:`bodyIds<PolyEllipsoidDeposition.bodyIds>`, i < j; a wall k of :yref:`wallIds<PolyEllipsoidDeposition.wallIds>` is j = -1 - k), ``point`` and ``normal`` (i → j) [m], ``depth`` [m], ``force`` on i [N], ``sliding``.")
 		.def("saveState",&PolyEllipsoidDeposition::saveState_py,"The deposit's state as bytes (polyell's DemScene.save_state): what a checkpoint keeps.")
 		.def("loadState",&PolyEllipsoidDeposition::loadState_py,"Continue from saveState()'s bytes (same bodies, material, walls and options): the deposit goes on bitwise as the one that wrote them. ValueError naming the mismatch.")
 	);

@@ -1,36 +1,38 @@
 # SPDX-License-Identifier: MIT
 """polyell inside YADE: ``import polyell.yade as pe`` (in ``yade`` or a ``yade -x`` script).
 
-    pe.monte_carlo(semi_axes, seed=1).run()    # MC relaxation of O.bodies (PolyEllipsoidMC)
-    pe.deposition(semi_axes, seed=1)           # DEM gravitational deposition
+    r = pe.monte_carlo(semi_axes, seed=1); r.run()   # MC relaxation (PolyEllipsoidMC)
+    d = pe.deposition(semi_axes, seed=1); d.run()    # DEM deposition (PolyEllipsoidDeposition)
     pe.dem(semi_axes, positions, orientations, container=(lo, hi))
-    pe.run()                                   # O.run() until rest/convergence; reason
+    pe.run()                                   # the current relaxation or deposit; its reason
     pe.packing(), pe.packing_fraction(), pe.coordination_number()   # on current O.bodies
-    pe.native_deposition(semi_axes, seed=1)    # the same with YADE's own engines
+    pe.native_deposition(semi_axes, seed=1)    # the same in YADE's own loop
 
-PolyEllipsoid bodies in YADE's own loop (the polyell YADE plugin):
+Bodies: one PolyEllipsoid body per particle (mass, principal inertia, FrictMat); the
+relaxation and the deposit are the polyell plugin's GlobalEngines on them (C++ per step, State
+written back every iteration; see polyell.yade_bridge.relaxation and .deposition). A scene
+saved with O.save() runs on after O.load(); pe.current() finds its engine again.
+
+PolyEllipsoid bodies in YADE's own loop:
 
     b = pe.body(semi_axes, centroid, (w, x, y, z))   # a Body; pe.shape_pose(b) gives it back
     O.engines = pe.engines(gravity=(0, 0, -9.81)); O.dt = pe.time_step()
-
-Bodies: one PolyEllipsoid body per particle (mass, principal inertia, FrictMat), walls as
-Box bodies; engines: one PyRunner driving polyell's C++ engine (see
-polyell.yade_bridge.driver for sub-steps, syncing and user edits).
 """
 from __future__ import annotations
 
 import numpy as np
 
+from polyell.yade_bridge import deposition as _deposition, relaxation as _relaxation
 from polyell.yade_bridge.bodies import body, centroid_pose, shape_pose
-from polyell.yade_bridge.driver import Driver, attach, current, rebuild, run, sync
+from polyell.yade_bridge.deposition import Deposit, dem, deposition
 from polyell.yade_bridge.measure import coordination, packing_fraction as _packing_fraction
 from polyell.yade_bridge.plugin import engines, require_plugin, time_step
 from polyell.yade_bridge.relaxation import Relaxation, monte_carlo
 
-__all__ = ["Driver", "Relaxation", "attach", "body", "centroid_pose", "coordination_number",
-           "current", "dem", "deposition", "engines", "monte_carlo", "native_deposition", "packing",
-           "packing_fraction", "reattach", "rebuild", "require_plugin", "run", "shape_pose", "sync",
-           "time_step"]
+__all__ = ["Deposit", "Relaxation", "body", "centroid_pose", "coordination_number", "current",
+           "default_container_width", "dem", "deposition", "engines", "monte_carlo",
+           "native_deposition", "packing", "packing_fraction", "rebuild", "require_plugin", "run",
+           "shape_pose", "time_step"]
 
 
 def _api():
@@ -46,95 +48,6 @@ def _api():
     return _Api()
 
 
-def _container_bounds(scene):
-    c = getattr(scene, "container", None)
-    lo = getattr(c, "lo", None)
-    hi = getattr(c, "hi", None)
-    if lo is not None and hi is not None:
-        return np.asarray(lo, float), np.asarray(hi, float)
-    return None
-
-
-def dem(semi_axes, positions, orientations, *, container, density: float = 2650.0,
-        young: float = 1e9, poisson: float = 0.25, friction: float = 0.5,
-        restitution: float = 0.5, local_damping: float = 0.0, rolling_friction: float = 0.0,
-        rolling_damping: float = 0.3, velocities=None,
-        angular_velocities=None, substeps: int = 200, sync_period: int = 5,
-        max_speed=None, unbalanced_force: float = 1e-2, max_steps: int = 2_000_000,
-        plot_period: int = 5, progress_seconds: float = 5.0, quiet: bool = False,
-        state: bytes | None = None, **scene_options) -> Driver:
-    """A polyell.DemScene of the given state (positions are CENTROIDS) in the open-top box
-    container = (lo, hi), mirrored and attached. Units: SI (kg/m^3, Pa, m/s); rolling_friction
-    is the dimensionless rolling resistance mu_r (0: off), rolling_damping its dashpot as a
-    fraction of critical (see polyell.Material).
-
-    state: a DemScene.save_state() snapshot (a checkpoint's state-*.bin) to continue from
-    instead of positions/velocities: the run goes on bitwise as the one that wrote it (contact
-    history, time step and step count included). ValueError if it was written by a scene of
-    other shapes, material, container or options."""
-    lo, hi = (np.asarray(v, float) for v in container)
-    material = dict(density=density, young=young, poisson=poisson, friction=friction,
-                    restitution=restitution, local_damping=local_damping,
-                    rolling_friction=rolling_friction, rolling_damping=rolling_damping)
-    make = _dem_factory(material, lo, hi, scene_options)
-    if state is None:
-        scene = make(positions, orientations, velocities, angular_velocities, semi_axes)
-    else:
-        scene = make(positions, orientations, None, None, semi_axes)
-        scene.load_state(bytes(state))
-    return _attach_dem(scene, semi_axes, (lo, hi), material, scene_options, make, substeps,
-                       sync_period, max_speed, unbalanced_force, max_steps, plot_period,
-                       progress_seconds, quiet)
-
-
-def _dem_factory(material: dict, lo, hi, scene_options: dict):
-    """callable(positions, orientations, velocities, angular velocities, semi_axes) -> DemScene."""
-    polyell = _api()
-    mat = polyell.Material(**material)
-
-    def make(pos, ori, vel, ang, axes):
-        s = polyell.DemScene(axes, pos, ori, mat, polyell.Container(lo, hi), **scene_options)
-        if vel is not None:
-            _set(s, "velocities", vel)
-            _set(s, "angular_velocities", ang)
-        return s
-
-    return make
-
-
-def deposition(semi_axes, seed: int = 0, *, container_width=None, density: float = 2650.0,
-               young: float = 1e9, poisson: float = 0.25, friction: float = 0.5,
-               restitution: float = 0.5, local_damping: float = 0.0,
-               rolling_friction: float = 0.0, rolling_damping: float = 0.3, substeps: int = 200,
-               sync_period: int = 5, max_speed=None, unbalanced_force: float = 1e-2,
-               max_steps: int = 2_000_000, plot_period: int = 5, progress_seconds: float = 5.0,
-               quiet: bool = False, **scene_options) -> Driver:
-    """polyell.deposition_scene (particles at rest in a column over an open-top square box of
-    side container_width, m; default ~ sqrt(n) / 2 mean diameters), mirrored and attached.
-    Material arguments as for dem()."""
-    polyell = _api()
-
-    a = np.asarray(semi_axes, float)
-    if container_width is None:
-        container_width = default_container_width(a)
-    material = dict(density=density, young=young, poisson=poisson, friction=friction,
-                    restitution=restitution, local_damping=local_damping,
-                    rolling_friction=rolling_friction, rolling_damping=rolling_damping)
-    scene = polyell.deposition_scene(a, polyell.Material(**material), float(container_width),
-                                     int(seed), **scene_options)
-    bounds = _container_bounds(scene)
-    if bounds is None:
-        pos = np.asarray(scene.positions, float)
-        top = float((pos[:, 2] + a.max(axis=1) * 2).max())
-        w = float(container_width) / 2
-        bounds = (np.array([-w, -w, 0.0]), np.array([w, w, top]))
-    lo, hi = bounds
-    make = _dem_factory(material, lo, hi, scene_options)
-    return _attach_dem(scene, a, (lo, hi), material, scene_options, make, substeps, sync_period,
-                       max_speed, unbalanced_force, max_steps, plot_period, progress_seconds,
-                       quiet)
-
-
 def default_container_width(semi_axes) -> float:
     """Square container side (m) for a roughly cubic bed: (total volume / 0.6)^(1/3), at
     least three times the largest particle extent."""
@@ -146,84 +59,77 @@ def default_container_width(semi_axes) -> float:
     return float(max((volume / 0.6) ** (1.0 / 3.0), 3.0 * extent))
 
 
-def _attach_dem(scene, semi_axes, container, material, scene_options, make, substeps,
-                sync_period, max_speed, unbalanced_force, max_steps, plot_period,
-                progress_seconds, quiet) -> Driver:
-    from polyell.yade_bridge.bodies import make_material  # noqa: PLC0415
-
-    mat = make_material(density=material["density"], young=material["young"],
-                        poisson=material["poisson"], friction=material["friction"],
-                        label="polyell")
-    recipe = {"builder": "dem", "material": material, "scene_options": scene_options,
-              "container": [np.asarray(c, float).tolist() for c in container]}
-    drv = attach(scene, semi_axes=semi_axes, density=material["density"], material=mat,
-                 container=container, substeps=substeps, sync_period=sync_period,
-                 plot_period=plot_period, progress_seconds=progress_seconds, quiet=quiet,
-                 factory=make, recipe=recipe, max_speed=max_speed,
-                 unbalanced_force=unbalanced_force, max_steps=max_steps)
-    _set_plots({"t": ("kinetic", "potential"), "t ": ("unbalanced",)})
-    return drv
-
-
-def reattach() -> Driver:
-    """Rebuild the polyell engine of a scene loaded with O.load() from its bodies and O.tags.
-
-    The engine restarts from the saved positions, orientations (and velocities for DEM); the
-    DEM tangential contact history and the MC random stream are not part of the saved state.
-    """
-    import json  # noqa: PLC0415
-
+def current():
+    """The Relaxation or Deposit of the scene: the one made last in this session, or (after
+    O.load()) rebuilt from the PolyEllipsoidMC / PolyEllipsoidDeposition in O.engines.
+    RuntimeError when there is none."""
     from yade import wrapper  # noqa: PLC0415
 
-    from polyell.yade_bridge import driver  # noqa: PLC0415
-    from polyell.yade_bridge.adapters import adapter_for  # noqa: PLC0415
-    from polyell.yade_bridge.bodies import Mirror  # noqa: PLC0415
+    O = wrapper.Omega()
+    names = [type(e).__name__ for e in O.engines]
+    for module, name in ((_relaxation, "PolyEllipsoidMC"), (_deposition, "PolyEllipsoidDeposition")):
+        h = module.current
+        if h is not None and name in names and O.bodies[int(h.body_ids[0])] is not None:
+            return h
+    for e in O.engines:
+        ids = [int(i) for i in getattr(e, "bodyIds", [])]
+        if not ids:
+            continue
+        semi = np.array([list(O.bodies[i].shape.semiAxes) if hasattr(O.bodies[i].shape, "semiAxes")
+                         else [O.bodies[i].shape.radius] * 6 for i in ids])
+        if type(e).__name__ == "PolyEllipsoidMC":
+            lo, hi = np.asarray(e.domainMin, float), np.asarray(e.domainMax, float)
+            h = _relaxation.Relaxation(e, ids, semi, bool(O.periodic), (lo, hi - lo), True, 5.0)
+            _relaxation.current = h
+            return h
+        if type(e).__name__ == "PolyEllipsoidDeposition":
+            walls = [O.bodies[int(i)] for i in e.wallIds]
+            lo = [min(float(w.state.pos[k]) for w in walls if w.shape.axis == k) for k in range(3)]
+            hi = [max(float(w.state.pos[k]) for w in walls if w.shape.axis == k) for k in (0, 1)]
+            top = max(float(O.bodies[i].state.pos[2]) for i in ids)
+            h = _deposition.Deposit(e, ids, list(e.wallIds), semi, (lo, hi + [top]), True, 5.0)
+            _deposition.current = h
+            return h
+    raise RuntimeError("no polyell relaxation or deposit in this scene (O.engines has no "
+                       "PolyEllipsoidMC or PolyEllipsoidDeposition with bodies)")
+
+
+def run(max_steps: int | None = None) -> str:
+    """Run the current relaxation or deposit (see current()); its stop reason."""
+    return current().run(max_steps)
+
+
+def rebuild() -> list[int]:
+    """Go on without the bodies erased from O.bodies: the engine restarts from the bodies that
+    remain (DEM: without the contact springs). Returns the particle indices dropped."""
+    from yade import wrapper  # noqa: PLC0415
 
     O = wrapper.Omega()
-    if driver.RECIPE_TAG not in O.tags.keys():
-        raise RuntimeError("this YADE scene has no polyell engine recipe (O.tags['polyell.recipe']); "
-                           "it was not made by polyell.yade")
-    recipe = json.loads(O.tags[driver.RECIPE_TAG])
-    mirror, kind = Mirror.from_tags()
-    pos, ori, vel, ang, _ = mirror.read()
-    stop = dict(recipe.get("stop_options", {}))
-    lo, hi = recipe["container"]
-    make = _dem_factory(recipe["material"], np.asarray(lo), np.asarray(hi), recipe["scene_options"])
-    engine = make(pos, ori, vel, ang, mirror.semi_axes)
-    adapter = adapter_for(engine, semi_axes=mirror.semi_axes, **stop)
-    factory = make
-    drv = Driver(adapter, mirror, recipe["substeps"], recipe["sync_period"],
-                 recipe["plot_period"], recipe["progress_seconds"], factory=factory)
-    driver.set_current(drv)
-    return drv
-
-
-def _set(obj, name, value):
-    from polyell.yade_bridge.adapters import _assign  # noqa: PLC0415
-
-    _assign(obj, name, np.ascontiguousarray(value, dtype=float))
-
-
-def _set_plots(plots) -> None:
-    from yade import plot  # noqa: PLC0415
-
-    if not plot.plots:
-        plot.plots = dict(plots)
+    h = current()
+    keep = [k for k, i in enumerate(h.body_ids) if O.bodies[int(i)] is not None]
+    gone = sorted(set(range(len(h.body_ids))) - set(keep))
+    h.body_ids, h.semi_axes = h.body_ids[keep], h.semi_axes[keep]
+    h.engine.reset()
+    return gone
 
 
 # --------------------------------------------------------------- results on current O.bodies
 
 def packing():
-    """polyell.io.Packing of the attached scene as O.bodies has it now (centroids, q_shape)."""
+    """polyell.io.Packing of the current scene as O.bodies has it now (centroids, q_shape)."""
     from polyell.io import Packing  # noqa: PLC0415
 
-    m = current().mirror
-    pos, ori, vel, ang, _ = m.read()
-    return Packing(m.semi_axes, pos, ori, vel, ang)
+    h = current()
+    state = h.state()
+    return Packing(h.semi_axes, *state) if len(state) == 4 else Packing(h.semi_axes, *state, None, None)
 
 
 def _box():
-    lo, hi = (np.asarray(v, float) for v in current().mirror.container)
+    h = current()
+    if isinstance(h, _relaxation.Relaxation):
+        lo, size = h.box()
+        return lo, size, h.periodic
+    lo, hi = h.container
     return lo, hi - lo, False
 
 

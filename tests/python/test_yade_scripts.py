@@ -3,7 +3,7 @@
 
 Each test starts `yade -n -x ...` in a subprocess (~2.5 s of YADE start-up each) and checks the
 outputs: particles in the container, no overlap beyond tolerance, summary fields present and
-physical, the O.bodies mirror (tests/yade/mirror_check.py), --from, --resume, bad options, and
+physical, --from, --resume and interruption, bad options, and
 a GUI snapshot under Xvfb. Skipped when yade is not installed.
 """
 import json
@@ -116,9 +116,7 @@ def test_mc_resume_continues_from_checkpoint(mc_dir, tmp_path):
     assert summary["steps"] > state["steps"] and summary["converged"]
 
 
-@needs_dem
-def test_mirror_follows_engine():
-    _ok(yade(os.path.join(YADE_TESTS, "mirror_check.py"), "dem"))
+
 
 
 def _check_deposit(out, n):
@@ -307,7 +305,8 @@ def _interrupt(script, args, out, checkpoint_steps):
 
 
 @pytest.mark.parametrize("script, args, every", [
-    pytest.param("deposit.py", ["--shape", "carrot", "--n", 60, "--seed", 3, "--max-steps", 6000],
+    # Sizes that run a second or more: the signal must land mid-run.
+    pytest.param("deposit.py", ["--shape", "carrot", "--n", 300, "--seed", 3, "--max-steps", 6000],
                  500, marks=needs_dem, id="dem"),
     pytest.param("mc_relax.py", ["--shape", "half-dome", "--n", 1000, "--seed", 5], 10, id="mc"),
 ])
@@ -327,7 +326,7 @@ def test_resumed_run_matches_uninterrupted(script, args, every, tmp_path):
 
 @needs_dem
 def test_damaged_engine_state_is_refused(tmp_path):
-    at = _interrupt("deposit.py", ["--n", 40, "--seed", 1, "--max-steps", 20000], tmp_path, 200)
+    at = _interrupt("deposit.py", ["--n", 200, "--seed", 1, "--max-steps", 20000], tmp_path, 200)
     ck = json.loads((tmp_path / "checkpoint" / "state.json").read_text())
     assert ck["steps"] == at
     blob = tmp_path / "checkpoint" / ck["engine_state"]["file"]

@@ -95,7 +95,8 @@ O.run()
 O.wait()
 end, steps = poses(O, ids), O.engines[0].steps
 O.load(path)
-t.check(O.engines[0].steps == 0 and len(O.engines[0].bodyIds) == len(semi), "O.load: the engine and its bodies")
+t.check(O.engines[0].steps == 60 and len(O.engines[0].bodyIds) == len(semi),
+        f"O.load: the engine (at step {O.engines[0].steps}) and its bodies")
 O.run()
 O.wait()
 t.check(O.engines[0].steps == steps and np.array_equal(poses(O, ids), end),

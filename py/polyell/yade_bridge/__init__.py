@@ -1,3 +1,3 @@
 # SPDX-License-Identifier: MIT
-"""Implementation of polyell.yade (the YADE bridge): frames, bodies, adapters, driver,
-measure, native. Import polyell.yade, not these modules, from user scripts."""
+"""Implementation of polyell.yade (the YADE bridge): frames, bodies, plugin, relaxation,
+deposition, measure, cli, native. Import polyell.yade, not these modules, from user scripts."""

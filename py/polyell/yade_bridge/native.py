@@ -162,6 +162,22 @@ def _level_set_body(shape, wrapper, utils, material, spacing, nodes):
     return b, q_p
 
 
+def _box_walls(lo, hi, material):
+    """Fixed YADE Box bodies: the floor z = lo[2] and four sides of the open-top box [lo, hi]
+    (thickness 5 % of its smallest side)."""
+    from yade import utils  # noqa: PLC0415
+
+    lo, hi = np.asarray(lo, float), np.asarray(hi, float)
+    t, c, h = 0.05 * float((hi - lo).min()), 0.5 * (lo + hi), 0.5 * (hi - lo)
+    specs = [((c[0], c[1], lo[2] - t / 2), (h[0] + t, h[1] + t, t / 2)),
+             ((lo[0] - t / 2, c[1], c[2]), (t / 2, h[1] + t, h[2])),
+             ((hi[0] + t / 2, c[1], c[2]), (t / 2, h[1] + t, h[2])),
+             ((c[0], lo[1] - t / 2, c[2]), (h[0], t / 2, h[2])),
+             ((c[0], hi[1] + t / 2, c[2]), (h[0], t / 2, h[2]))]
+    return [utils.box(center=cc, extents=e, fixed=True, wire=True, color=(0.5, 0.5, 0.6),
+                      material=material) for cc, e in specs]
+
+
 def deposition(semi_axes, positions, orientations, *, container, density=2650.0, young=1e9,
                poisson=0.25, friction=0.5, restitution=0.5, local_damping=None,
                gravity=(0.0, 0.0, -9.81), dt_safety=None, representation="polyell", law="polyell",
@@ -181,7 +197,7 @@ def deposition(semi_axes, positions, orientations, *, container, density=2650.0,
     from polyell import PolyEllipsoid  # noqa: PLC0415
     from yade import utils, wrapper  # noqa: PLC0415
 
-    from polyell.yade_bridge.bodies import Mirror, body, make_material  # noqa: PLC0415
+    from polyell.yade_bridge.bodies import body, make_material  # noqa: PLC0415
     from polyell.yade_bridge.plugin import engines, time_step  # noqa: PLC0415
 
     if representation not in REPRESENTATIONS:
@@ -221,8 +237,7 @@ def deposition(semi_axes, positions, orientations, *, container, density=2650.0,
     damping = (0.3 if representation == "level-set" else 0.0) if local_damping is None else local_damping
     g = tuple(float(v) for v in gravity)
     if representation == "level-set":
-        walls = Mirror(np.zeros((0, 6)), density, mat)  # Box walls: LevelSet has no Wall functor
-        wall_ids = walls.add_container(lo, hi)
+        wall_ids = list(O.bodies.append(_box_walls(lo, hi, mat)))  # LevelSet has no Wall functor
         # Linear spring kn ~ E r: dt_crit ~ sqrt(m / kn) ~ r sqrt(rho / E) for the smallest r.
         dt = (0.3 if dt_safety is None else dt_safety) * float(np.min(a)) * math.sqrt(density / young)
         loop = [wrapper.ForceResetter(),

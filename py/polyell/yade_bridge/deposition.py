@@ -1,0 +1,192 @@
+# SPDX-License-Identifier: MIT
+"""polyell's DEM deposition in YADE: PolyEllipsoid bodies in an open box of Wall bodies, moved
+by the plugin's PolyEllipsoidDeposition GlobalEngine (polyell's DemScene in C++, State written
+back every iteration; no Python per step).
+
+    d = pe.deposition(polyell.assembly("carrot", 300, seed=0), seed=0)   # column start
+    d.run()                               # "rest", "step_cap", "blow_up: ..." or "interrupted"
+    d.state(), d.contacts(), d.engine.energy()
+
+Material and options take polyell's defaults (the C++ structs) unless given.
+"""
+from __future__ import annotations
+
+import math
+import time
+
+import numpy as np
+
+from polyell.yade_bridge import frames
+
+__all__ = ["Deposit", "dem", "deposition"]
+
+
+class Deposit:
+    """A PolyEllipsoidDeposition scene: the engine, its bodies (in particle order), the walls
+    and container, and what the scripts read of it. Progress lines (unless quiet) and yade.plot
+    data come from a PyRunner labelled "monitor" (dropped before O.save)."""
+
+    def __init__(self, engine, body_ids, wall_ids, semi_axes, container, quiet: bool,
+                 progress_seconds: float):
+        self.engine = engine
+        self.body_ids = np.asarray(body_ids, np.int64)
+        self.wall_ids = list(wall_ids)
+        self.semi_axes = np.asarray(semi_axes, float)
+        self.container = tuple(np.asarray(c, float) for c in container)
+        self.quiet, self.progress_seconds = quiet, progress_seconds
+        self._t0 = self._last = None
+
+    @property
+    def steps(self) -> int:
+        return int(self.engine.steps)
+
+    def state(self):
+        """(centroids, q_shape, velocities, angular velocities) of the bodies now."""
+        from polyell.yade_bridge.bodies import centroid_pose  # noqa: PLC0415
+        from yade import wrapper  # noqa: PLC0415
+
+        O = wrapper.Omega()
+        bodies = [O.bodies[int(i)] for i in self.body_ids]
+        poses = [centroid_pose(b) for b in bodies]
+        return (np.array([p[0] for p in poses]).reshape(-1, 3), np.array([p[1] for p in poses]).reshape(-1, 4),
+                frames.from_vectors(b.state.vel for b in bodies),
+                frames.from_vectors(b.state.angVel for b in bodies))
+
+    def contacts(self) -> dict:
+        """The engine's contacts as arrays (i, j: particle indices, a wall -1 - k; point,
+        normal i -> j, depth, force on i)."""
+        c = self.engine.contacts()
+        k = len(c["i"])
+        return {"i": np.asarray(c["i"], np.int64), "j": np.asarray(c["j"], np.int64),
+                "point": frames.from_vectors(c["point"]).reshape(k, 3),
+                "normal": frames.from_vectors(c["normal"]).reshape(k, 3),
+                "depth": np.asarray(c["depth"], float).reshape(k),
+                "force": frames.from_vectors(c["force"]).reshape(k, 3)}
+
+    def monitor(self) -> None:
+        """PyRunner body: yade.plot data (energies, unbalanced force, speed) and progress."""
+        from yade import plot, wrapper  # noqa: PLC0415
+
+        O = wrapper.Omega()
+        e = self.engine
+        energy = {k: float(v) for k, v in dict(e.energy()).items()}
+        plot.addData(i=O.iter, t=O.time, steps=self.steps, unbalanced=float(e.unbalanced),
+                     max_speed=float(e.speed), **energy)
+        now = time.perf_counter()
+        if self._t0 is None:
+            self._t0 = self._last = now
+        if not self.quiet and (now - self._last >= self.progress_seconds or e.stopReason):
+            self._last = now
+            print(f"[polyell] DEM step {self.steps}  t={O.time:.4g} s  Ek={energy.get('kinetic', math.nan):.4g} J  "
+                  f"max|v|={float(e.speed):.3g} m/s  unbalanced={float(e.unbalanced):.3g}  "
+                  f"wall {now - self._t0:.1f} s", flush=True)
+
+    def run(self, max_steps: int | None = None) -> str:
+        """Step until the deposit ends (rest, blow-up) or max_steps more steps; its stop reason,
+        "step_cap" or "interrupted" (SIGINT/SIGTERM). Iterations are O.step() calls from the main
+        thread, where Python handles signals (see Relaxation.run)."""
+        from yade import wrapper  # noqa: PLC0415
+
+        from polyell.yade_bridge.cli import install_signal_handlers  # noqa: PLC0415
+
+        O = wrapper.Omega()
+        goal = math.inf if max_steps is None else self.steps + int(max_steps)
+        e = self.engine
+        e.maxSteps = int(min(goal, 2**62))
+        while self.steps < goal:
+            if getattr(install_signal_handlers, "received", None):
+                return "interrupted"
+            O.step()
+            if e.stopReason:
+                break
+        if getattr(install_signal_handlers, "received", None) and not e.stopReason:
+            return "interrupted"
+        return e.stopReason or "step_cap"
+
+
+def dem(semi_axes, positions, orientations, *, container, velocities=None,
+        angular_velocities=None, state: bytes | None = None, density: float | None = None,
+        young: float | None = None, poisson: float | None = None, friction: float | None = None,
+        restitution: float | None = None, local_damping: float | None = None,
+        rolling_friction: float | None = None, rolling_damping: float | None = None,
+        gravity=None, substeps: int = 200, max_speed: float | None = None,
+        unbalanced_force: float | None = None, threads: int | None = None,
+        dt_safety: float | None = None, verlet_margin: float | None = None, quiet: bool = False,
+        progress_seconds: float = 5.0) -> Deposit:
+    """PolyEllipsoid bodies at the given state (positions: CENTROIDS, orientations shape ->
+    world) in the open-top box container = (lo, hi) of Wall bodies (floor, x-, x+, y-, y+:
+    wall k of the contacts), and O.engines = [PolyEllipsoidDeposition, monitor]. state: a
+    saveState() / DemScene.save_state() snapshot (a checkpoint's state-*.bin) of these bodies:
+    the deposit continues bitwise (ValueError if it does not fit). Units SI; None: polyell's
+    default (polyell.Material, the engine's attributes)."""
+    import polyell  # noqa: PLC0415
+    from yade import utils, wrapper  # noqa: PLC0415
+
+    from polyell.yade_bridge.bodies import body, make_material  # noqa: PLC0415
+    from polyell.yade_bridge.plugin import require_plugin  # noqa: PLC0415
+
+    w = require_plugin()
+    O = wrapper.Omega()
+    m = polyell.Material()
+    mat = make_material(density=m.density if density is None else density,
+                        young=m.young if young is None else young,
+                        poisson=m.poisson if poisson is None else poisson,
+                        friction=m.friction if friction is None else friction, label="polyell")
+    a = np.asarray(semi_axes, float).reshape(-1, 6)
+    x = np.asarray(positions, float).reshape(len(a), 3)
+    q = np.asarray(orientations, float).reshape(len(a), 4)
+    lo, hi = (np.asarray(v, float) for v in container)
+    walls = [utils.wall(float(lo[2]), axis=2, sense=1, material=mat),
+             utils.wall(float(lo[0]), axis=0, sense=1, material=mat),
+             utils.wall(float(hi[0]), axis=0, sense=-1, material=mat),
+             utils.wall(float(lo[1]), axis=1, sense=1, material=mat),
+             utils.wall(float(hi[1]), axis=1, sense=-1, material=mat)]
+    wall_ids = list(O.bodies.append(walls))
+    for i in wall_ids:
+        O.bodies[i].shape.wire = True
+    ids = O.bodies.append([body(a[k], x[k], q[k], material=mat) for k in range(len(a))])
+    if velocities is not None:
+        for k, i in enumerate(ids):
+            O.bodies[i].state.vel = frames.to_vector3(velocities[k])
+            O.bodies[i].state.angVel = frames.to_vector3(angular_velocities[k])
+    attrs = {"restitution": restitution, "localDamping": local_damping,
+             "rollingFriction": rolling_friction, "rollingDamping": rolling_damping,
+             "maxSpeed": max_speed, "unbalancedForce": unbalanced_force, "threads": threads,
+             "dtSafety": dt_safety, "verletMargin": verlet_margin}
+    engine = w.PolyEllipsoidDeposition(stepsPerIteration=int(substeps), label="polyell_dem",
+                                       **{k: v for k, v in attrs.items() if v is not None})
+    if gravity is not None:
+        engine.gravity = frames.to_vector3(gravity)
+    d = Deposit(engine, ids, wall_ids, a, (lo, hi), quiet, progress_seconds)
+    O.engines = [engine, w.PyRunner(command="import polyell.yade_bridge.deposition as _d; _d.current.monitor()",
+                                    iterPeriod=1, label="monitor")]
+    global current
+    current = d
+    if state is not None:
+        engine.loadState(bytes(state))
+    from yade import plot  # noqa: PLC0415
+
+    if not plot.plots:
+        plot.plots = {"t": ("kinetic", "potential"), "t ": ("unbalanced",)}
+    return d
+
+
+def deposition(semi_axes, seed: int = 0, *, container_width: float | None = None,
+               **options) -> Deposit:
+    """polyell.deposition_scene's column start (particles at rest over an open-top square box of
+    side container_width, m; default polyell.yade.default_container_width) as a Deposit.
+    options: as for dem()."""
+    import polyell  # noqa: PLC0415
+
+    from polyell.yade import default_container_width  # noqa: PLC0415
+
+    a = np.asarray(semi_axes, float)
+    width = default_container_width(a) if container_width is None else float(container_width)
+    mat = polyell.Material(**{k: options[k] for k in ("density", "young", "poisson", "friction",
+                                                       "restitution") if options.get(k) is not None})
+    scene = polyell.deposition_scene(a, mat, width, int(seed))
+    c = scene.container
+    return dem(a, scene.positions, scene.orientations, container=(c.lo, c.hi), **options)
+
+
+current: Deposit | None = None
