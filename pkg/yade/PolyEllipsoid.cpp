@@ -163,6 +163,19 @@ void setPolyellPose(Body& b, const Vec3& centroid, const polyell::Quat& q)
 	        : qs;
 }
 
+boost::python::object toPyBytes(const std::string& bytes)
+{
+	return boost::python::object(boost::python::handle<>(PyBytes_FromStringAndSize(bytes.data(), Py_ssize_t(bytes.size()))));
+}
+
+std::string fromPyBytes(const boost::python::object& bytes)
+{
+	char*      data = nullptr;
+	Py_ssize_t size = 0;
+	if (PyBytes_AsStringAndSize(bytes.ptr(), &data, &size) != 0) boost::python::throw_error_already_set();
+	return std::string(data, size_t(size));
+}
+
 Body& polyellBody(Body::id_t id, Scene* scene, const char* engine)
 {
 	const shared_ptr<Body>& b = Body::byId(id, scene);

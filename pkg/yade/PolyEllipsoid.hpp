@@ -76,6 +76,10 @@ REGISTER_SERIALIZABLE(PolyEllipsoid);
 bool polyellParticle(const Body& b, std::array<double, 6>& semi, polyell::Vec3& centroid, polyell::Quat& q);
 /// The inverse: body b's State.pos = centroid, State.ori = q (x) principalOri (q for a Sphere).
 void setPolyellPose(Body& b, const polyell::Vec3& centroid, const polyell::Quat& q);
+/// Python bytes of a snapshot, and the bytes of a Python bytes object (TypeError otherwise):
+/// the GlobalEngines' saveState() / loadState().
+boost::python::object toPyBytes(const std::string& bytes);
+std::string           fromPyBytes(const boost::python::object& bytes);
 /// Body `id` of a GlobalEngine's particles; std::runtime_error naming it and the engine when it
 /// was erased from O.bodies.
 Body& polyellBody(Body::id_t id, Scene* scene, const char* engine);

@@ -224,18 +224,15 @@ void PolyEllipsoidDeposition::postLoad(PolyEllipsoidDeposition&) { dem.reset(); 
 boost::python::object PolyEllipsoidDeposition::saveState_py()
 {
 	if (!dem) throw std::runtime_error("PolyEllipsoidDeposition.saveState: the deposit has not started (run a step first)");
-	const std::string s = dem->save_state();
-	return boost::python::object(boost::python::handle<>(PyBytes_FromStringAndSize(s.data(), Py_ssize_t(s.size()))));
+	return toPyBytes(dem->save_state());
 }
 
 void PolyEllipsoidDeposition::loadState_py(const boost::python::object& bytes)
 {
-	char*      data = nullptr;
-	Py_ssize_t size = 0;
-	if (PyBytes_AsStringAndSize(bytes.ptr(), &data, &size) != 0) boost::python::throw_error_already_set();
-	scene = Omega::instance().getScene().get();
+	const std::string blob = fromPyBytes(bytes);
+	scene                  = Omega::instance().getScene().get();
 	reset();
-	snapshot = polyell::yade_bridge::toBase64(std::string(data, size_t(size)));
+	snapshot = polyell::yade_bridge::toBase64(blob);
 	start(); // refuses a snapshot that does not fit, now
 	writeBack();
 }

@@ -188,18 +188,15 @@ void PolyEllipsoidMC::postLoad(PolyEllipsoidMC&)
 boost::python::object PolyEllipsoidMC::saveState_py()
 {
 	if (!mc) throw std::runtime_error("PolyEllipsoidMC.saveState: the relaxation has not started (run a step first)");
-	const std::string s = mc->save_state();
-	return boost::python::object(boost::python::handle<>(PyBytes_FromStringAndSize(s.data(), Py_ssize_t(s.size()))));
+	return toPyBytes(mc->save_state());
 }
 
 void PolyEllipsoidMC::loadState_py(const boost::python::object& bytes)
 {
-	char*      data = nullptr;
-	Py_ssize_t size = 0;
-	if (PyBytes_AsStringAndSize(bytes.ptr(), &data, &size) != 0) boost::python::throw_error_already_set();
-	scene = Omega::instance().getScene().get();
+	const std::string blob = fromPyBytes(bytes);
+	scene                  = Omega::instance().getScene().get();
 	reset();
-	snapshot = polyell::yade_bridge::toBase64(std::string(data, size_t(size)));
+	snapshot = polyell::yade_bridge::toBase64(blob);
 	start(); // refuses a snapshot that does not fit, now
 	writeBack();
 }
