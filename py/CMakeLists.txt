@@ -11,6 +11,7 @@ pybind11_add_module(_core
   src/bind_dem.cpp
   src/bind_mc.cpp
   src/bind_metrics.cpp
+  src/bind_options.cpp
 )
 target_link_libraries(_core PRIVATE polyell_core polyell_warnings)
 
@@ -25,9 +26,11 @@ set(POLYELL_PY_SOURCES
   polyell/__init__.py
   polyell/assembly.py
   polyell/metrics.py
+  polyell/parameters.py
   polyell/plots.py
   polyell/io.py
   polyell/report.py
+  polyell/runs.py
   polyell/study.py
   polyell/yade.py
   polyell/yade_bridge/__init__.py
@@ -35,7 +38,6 @@ set(POLYELL_PY_SOURCES
   polyell/yade_bridge/cli.py
   polyell/yade_bridge/deposition.py
   polyell/yade_bridge/frames.py
-  polyell/yade_bridge/measure.py
   polyell/yade_bridge/native.py
   polyell/yade_bridge/plugin.py
   polyell/yade_bridge/relaxation.py

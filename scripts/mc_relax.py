@@ -10,78 +10,54 @@ MC steps per YADE iteration, poses written to the bodies' State); a PyRunner rec
 Outputs go to --out DIR (see polyell.yade_bridge.cli). Exit status: 0 converged or step cap reached, 1 on error,
 2 on bad options.
 """
-import argparse
 import os
 import sys
 import time
 
+import polyell
+from polyell.parameters import Parameter, outputs, checked, in_range, non_negative, parse, parser, positive, recorded
 
 # ----------------------------------------------------------------------------- parameters
-SHAPE = "prolate"        # sphere | prolate | oblate | carrot | half-dome
-N = 500                  # particles (as deposit.py; ~30 s to convergence on this machine)
-SEED = 1                 # assembly (sizes) and initial placement seed
-PHI0 = 0.86              # initial packing fraction of the start box, -
-TOLERANCE = 1e-4         # converged when mean overlap / (R_i + R_j) < TOLERANCE, -
-BOUNDARY = "periodic"    # periodic | walls
-KERNEL_TOLERANCE = 1e-5  # contact-kernel residual of the relaxation (bench/run.py knobs), -
-MAX_STEPS = 100_000      # MC step budget
-SUBSTEPS = 10            # MC steps per YADE iteration
-DENSITY = 2650.0         # kg/m^3 (mass and inertia of the mirror bodies only)
-CHECKPOINT_EVERY = 0     # MC steps between checkpoints (0: none)
-OUT = "mc_out"
+# Physical defaults are polyell's (McOptions, Material: the C++ structs'); units SI.
+_MC = polyell.McOptions()
+PARAMETERS = (
+    Parameter("shape", "prolate", "", "particle shape", choices=tuple(sorted(polyell.SHAPES))),
+    Parameter("n", 500, "", "number of particles (as deposit.py; ~30 s to convergence here)",
+              positive(int)),
+    Parameter("seed", 1, "", "random seed (assembly and start)", non_negative(int)),
+    Parameter("out", "mc_out", "", "output folder", metavar="DIR", resumable=False),
+    Parameter("phi0", _MC.phi0, "-", "initial packing fraction of the start box", in_range(0, 1)),
+    Parameter("tolerance", _MC.tolerance, "-", "convergence: mean relative overlap", positive(float)),
+    Parameter("boundary", _MC.boundary.label, "", "box boundary", choices=("periodic", "walls")),
+    Parameter("kernel_tolerance", _MC.kernel_tolerance, "-",
+              "contact-kernel residual of the relaxation, relative to the pair size; the depth "
+              "error is about its square", checked(float, lambda v: 0 < v <= 1e-2, "in (0, 1e-2]")),
+    Parameter("max_steps", 100_000, "steps", "MC step budget", positive(int)),
+    Parameter("substeps", 10, "steps", "MC steps per YADE iteration", positive(int)),
+    Parameter("density", polyell.Material().density, "kg/m^3",
+              "particle density (mass and inertia of the YADE bodies)", positive(float)),
+    Parameter("threads", _MC.threads, "", "OpenMP threads (0: default)", non_negative(int)),
+    *outputs("MC"),
+)
 
 PROG = "mc_relax.py"
 
 
 def options(argv):
-    from polyell import SHAPES
-    from polyell.yade_bridge.cli import checked, non_negative, parse_args_resuming, positive
-
-    p = argparse.ArgumentParser(prog=PROG, description=__doc__.split("\n\n")[0],
-                                formatter_class=argparse.ArgumentDefaultsHelpFormatter)
-    p.add_argument("--shape", choices=sorted(SHAPES), default=SHAPE, help="particle shape")
-    p.add_argument("--n", type=positive(int), default=N, help="number of particles")
-    p.add_argument("--seed", type=non_negative(int), default=SEED, help="random seed (assembly and start)")
-    p.add_argument("--out", default=OUT, metavar="DIR", help="output folder")
-    p.add_argument("--phi0", type=checked(float, lambda v: 0 < v < 1, "in (0, 1)"), default=PHI0,
-                   help="initial packing fraction of the start box (-)")
-    p.add_argument("--tolerance", type=positive(float), default=TOLERANCE,
-                   help="convergence: mean relative overlap (-)")
-    p.add_argument("--boundary", choices=("periodic", "walls"), default=BOUNDARY, help="box boundary")
-    p.add_argument("--kernel-tolerance", type=checked(float, lambda v: 0 < v <= 1e-2, "in (0, 1e-2]"),
-                   default=KERNEL_TOLERANCE,
-                   help="contact-kernel residual of the relaxation, relative to the pair size (-); "
-                        "the depth error is about its square")
-    p.add_argument("--max-steps", type=positive(int), default=MAX_STEPS, help="MC step budget (steps)")
-    p.add_argument("--substeps", type=positive(int), default=SUBSTEPS,
-                   help="MC steps per YADE iteration (steps)")
-    p.add_argument("--density", type=positive(float), default=DENSITY,
-                   help="particle density for the YADE bodies (kg/m^3)")
-    p.add_argument("--threads", type=non_negative(int), default=0, help="OpenMP threads (0: default)")
-    p.add_argument("--checkpoint-every", type=non_negative(int), default=CHECKPOINT_EVERY,
-                   help="MC steps between checkpoints in DIR/checkpoint (0: none)")
-    p.add_argument("--resume", metavar="DIR", default=None,
-                   help="continue from DIR/checkpoint (written by --checkpoint-every) exactly where it "
-                        "was; options not given take the checkpointed run's values, --out is DIR")
-    p.add_argument("--vtk-every", type=non_negative(int), default=0,
-                   help="MC steps between VTK snapshots in DIR/vtk (0: final state only)")
-    p.add_argument("--no-vtk", action="store_true", help="skip the final VTK files")
-    p.add_argument("--quiet", action="store_true", help="no progress lines")
-    return parse_args_resuming(p, argv)
+    return parse(parser(PROG, __doc__, PARAMETERS), argv, PARAMETERS)
 
 
 def main(argv):
     from yade import wrapper
 
-    import polyell
     import polyell.yade as pe
+    from polyell import runs
     from polyell.yade_bridge import cli
-    from polyell.yade_bridge.measure import coordination, packing_fraction
 
     args = options(argv)
     O = wrapper.Omega()
     t_start = time.perf_counter()
-    params = {k: v for k, v in vars(args).items()}
+    params = recorded(args, PARAMETERS)
     mc_options = dict(tolerance=args.tolerance, kernel_tolerance=args.kernel_tolerance,
                       threads=args.threads)
     steps_before = 0  # steps done before the engine's own count began
@@ -118,17 +94,18 @@ def main(argv):
     pos, ori = r.state()
     box_lo, box_size = r.box()
     periodic = args.boundary == "periodic"
-    phi, phi_def = packing_fraction(r.semi_axes, pos, ori, box_lo=box_lo, box_size=box_size,
-                                    periodic=periodic)
-    z, z_info, contacts = coordination(r.semi_axes, pos, ori, box_lo=box_lo, box_size=box_size,
-                                       periodic=periodic, contacts=r.contacts(),
-                                       source="MonteCarloPacking.contacts(): gap <= 1e-2 x mean "
-                                              "equivalent radius, overlaps included")
-    container = (box_lo, box_lo + box_size) if not periodic else None
+    run = runs.Run("mc", args.shape, r.semi_axes, pos, ori, time.perf_counter() - t_start,
+                   box_lo=box_lo, box_size=box_size, periodic=periodic,
+                   container=None if periodic else (box_lo, box_lo + box_size),
+                   contacts=r.contacts())
+    phi = runs.packing_fraction(run)
+    z, z_info, contacts = runs.coordination(run)
+    container = run.container
     e = r.engine
     summary = {
         "method": "monte_carlo", "shape": args.shape, "n": int(len(r.semi_axes)), "seed": args.seed,
-        "engine": "polyell", "packing_fraction": phi, "packing_fraction_definition": phi_def,
+        "engine": "polyell", "packing_fraction": phi.value,
+        "packing_fraction_error": phi.error, "packing_fraction_definition": phi.definition,
         "box_packing_fraction": float(e.packingFraction),
         "coordination_number": z, "coordination": z_info,
         "steps": steps_before + r.steps, "converged": r.converged,
@@ -142,7 +119,7 @@ def main(argv):
     cli.write_outputs(args.out, semi_axes=r.semi_axes, positions=pos, orientations=ori,
                       contacts=contacts, summary=summary, container=container, vtk=not args.no_vtk)
     if not args.quiet:
-        print(f"[polyell] {reason}: phi = {phi}, Z = {z:.3f}, steps = {summary['steps']}, "
+        print(f"[polyell] {reason}: phi = {phi.value}, Z = {z:.3f}, steps = {summary['steps']}, "
               f"outputs in {os.path.abspath(args.out)}", flush=True)
     if reason == "interrupted":
         sys.exit(128 + int(cli.install_signal_handlers.received))

@@ -34,7 +34,6 @@ OUT.json (written atomically): {"config", "accuracy": [...], "cost": [...], "not
 """
 import json
 import math
-import os
 import sys
 import time
 

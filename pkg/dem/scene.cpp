@@ -52,6 +52,29 @@ void check_count(std::size_t got, std::size_t n, const char* what) {
 
 }  // namespace
 
+void validate(const SceneOptions& o) {
+  validate_finite(o.gravity, "gravity");
+  if (!(o.dt_safety > 0.0 && o.dt_safety <= 1.0))
+    reject("dt_safety must be in (0, 1], got " + std::to_string(o.dt_safety));
+  if (!std::isfinite(o.verlet_margin))
+    reject("verlet_margin must be finite, got " + std::to_string(o.verlet_margin));
+  if (o.threads < 0) reject("threads must be >= 0, got " + std::to_string(o.threads));
+  if (!std::isfinite(o.runaway_speed))
+    reject("runaway_speed must be finite, got " + std::to_string(o.runaway_speed));
+  if (!std::isfinite(o.energy_tolerance))
+    reject("energy_tolerance must be finite, got " + std::to_string(o.energy_tolerance));
+}
+
+void validate(const RestCriterion& c) {
+  if (!(c.unbalanced_force > 0.0) || !std::isfinite(c.unbalanced_force))
+    reject("unbalanced_force must be finite and > 0, got " + std::to_string(c.unbalanced_force));
+  if (!std::isfinite(c.max_speed)) reject("max_speed must be finite, got " + std::to_string(c.max_speed));
+  if (c.max_steps < 0) reject("max_steps must be >= 0, got " + std::to_string(c.max_steps));
+  if (c.check_every < 1) reject("check_every must be >= 1, got " + std::to_string(c.check_every));
+  if (!(c.moving_fraction >= 0.0 && c.moving_fraction < 1.0))
+    reject("moving_fraction must be in [0, 1), got " + std::to_string(c.moving_fraction));
+}
+
 DemScene::DemScene(std::vector<PolyEllipsoid> shapes, const std::vector<Vec3>& centroids,
                    const std::vector<Quat>& orientations, const Material& material,
                    const Container& container, const SceneOptions& options,
@@ -65,16 +88,7 @@ DemScene::DemScene(std::vector<PolyEllipsoid> shapes, const std::vector<Vec3>& c
   if (n == 0) reject("a DEM scene needs at least one particle");
   check_count(centroids.size(), n, "positions");
   check_count(orientations.size(), n, "orientations");
-  validate_finite(options_.gravity, "gravity");
-  if (!(options_.dt_safety > 0.0 && options_.dt_safety <= 1.0))
-    reject("dt_safety must be in (0, 1], got " + std::to_string(options_.dt_safety));
-  if (!std::isfinite(options_.verlet_margin))
-    reject("verlet_margin must be finite, got " + std::to_string(options_.verlet_margin));
-  if (options_.threads < 0) reject("threads must be >= 0, got " + std::to_string(options_.threads));
-  if (!std::isfinite(options_.runaway_speed))
-    reject("runaway_speed must be finite, got " + std::to_string(options_.runaway_speed));
-  if (!std::isfinite(options_.energy_tolerance))
-    reject("energy_tolerance must be finite, got " + std::to_string(options_.energy_tolerance));
+  validate(options_);
   threads_ = options_.threads > 0 ? options_.threads : default_thread_count();
   contact_options_.tolerance = 1e-9;  // normal to ~1e-9 rad: depth error ~1e-18 L
 
@@ -571,13 +585,7 @@ bool DemScene::check_blow_up() {
 }
 
 StopReason DemScene::run_to_rest(const RestCriterion& c) {
-  if (!(c.unbalanced_force > 0.0) || !std::isfinite(c.unbalanced_force))
-    reject("unbalanced_force must be finite and > 0, got " + std::to_string(c.unbalanced_force));
-  if (!std::isfinite(c.max_speed)) reject("max_speed must be finite, got " + std::to_string(c.max_speed));
-  if (c.max_steps < 0) reject("max_steps must be >= 0, got " + std::to_string(c.max_steps));
-  if (c.check_every < 1) reject("check_every must be >= 1, got " + std::to_string(c.check_every));
-  if (!(c.moving_fraction >= 0.0 && c.moving_fraction < 1.0))
-    reject("moving_fraction must be in [0, 1), got " + std::to_string(c.moving_fraction));
+  validate(c);
   const auto moving_below_limit = [&](double limit) {
     std::size_t moving = 0;
     for (std::size_t i = 0; i < size(); ++i) moving += norm(body_velocity(i)) >= limit;

@@ -55,6 +55,9 @@ struct SceneOptions {
   double energy_tolerance = 0.5;
 };
 
+/// Throws std::invalid_argument naming the first bad option and its value.
+void validate(const SceneOptions& options);
+
 enum class StopReason { None, Rest, StepCap, BlowUp, Unstable };
 const char* to_string(StopReason reason);
 
@@ -63,10 +66,14 @@ struct RestCriterion {
   double unbalanced_force = 1e-2;   // YADE's ratio, see DemScene::unbalanced_force
   long max_steps = 1000000;         // steps in this call
   int check_every = 50;             // steps between checks
-  // Fraction of particles allowed at or above max_speed (e.g. a few grains rocking on the free
-  // surface of a poly-ellipsoid bed, which never settle without rolling resistance); 0: none.
-  double moving_fraction = 0.0;
+  // Fraction of particles allowed at or above max_speed: without rolling resistance a few
+  // grains on the free surface of a poly-ellipsoid bed (discs, spheroids) rock or roll on for
+  // ever while the bed below is at rest (the unbalanced-force ratio still has to pass); 0: none.
+  double moving_fraction = 0.01;
 };
+
+/// Throws std::invalid_argument naming the first bad field and its value.
+void validate(const RestCriterion& criterion);
 
 struct EnergyBudget {
   double kinetic = 0.0, potential = 0.0, elastic = 0.0;  // J
@@ -120,6 +127,7 @@ class DemScene {
   const Material& material() const { return material_; }
   const Container& container() const { return container_; }
   const Vec3& gravity() const { return options_.gravity; }
+  const SceneOptions& options() const { return options_; }
   double verlet_margin() const { return margin_; }
   int threads() const { return threads_; }
 

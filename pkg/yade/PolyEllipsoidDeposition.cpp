@@ -159,6 +159,7 @@ void PolyEllipsoidDeposition::action()
 		polyell::RestCriterion rest;
 		rest.max_speed        = maxSpeed;
 		rest.unbalanced_force = unbalancedForce;
+		rest.moving_fraction  = movingFraction;
 		rest.max_steps        = std::min<long>(stepsPerIteration, std::max<long>(1, maxSteps - dem->iteration()));
 		rest.check_every      = std::min(50, stepsPerIteration);
 		const polyell::StopReason why = dem->run_to_rest(rest);

@@ -15,33 +15,20 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from polyell import runs as methods
+from polyell.runs import Run
+
 # ----------------------------------------------------------------------------- parameters
 SHAPES = ("sphere", "prolate", "oblate", "carrot", "half-dome")
 N = 1000                  # particles per packing: the default report takes ~8 min here (2 cores)
 SEED = 1                  # assembly (sizes), MC start and DEM column placement
 OUT = "compare_out"
-# Monte Carlo relaxation (as scripts/mc_relax.py)
-PHI0 = 0.86               # start box packing fraction (-)
-TOLERANCE = 1e-4          # converged when mean overlap / (R_i + R_j) < TOLERANCE (-)
+# Monte Carlo relaxation: polyell.McOptions' defaults (phi0, tolerance) unless given
 MC_MAX_STEPS = 100_000    # MC step budget
-# DEM deposition (the material and rest criterion of scripts/deposit.py)
-DENSITY = 2650.0          # kg/m^3
-YOUNG = 5e9               # Pa: polyell.Material's default (mean overlap at rest ~0.3 % of r);
-                          # E = 1e8 leaves ~2 % of R_i + R_j under a 10 <d> bed and raises the
-                          # interior phi of spheres by ~0.035 (0.65 instead of 0.61)
-POISSON = 0.25            # -
-FRICTION = 0.5            # Coulomb coefficient (-)
-RESTITUTION = 0.5         # normal coefficient of restitution (-)
-LOCAL_DAMPING = 0.0       # Cundall local damping fraction (-)
-UNBALANCED_FORCE = 1e-2   # rest: YADE's unbalanced-force ratio below this (-)
+# DEM deposition: polyell.Material and polyell.RestCriterion (the C++ structs) unless given
 DEM_MAX_STEPS = 400_000   # DEM step budget per deposition
-REST_CHUNK = 2000         # DEM steps between checks of the rest criterion
-MOVING_FRACTION = 0.01    # rest allows this fraction of particles still moving (rolling) (-)
 DEPOSIT_ASPECT = 1.3      # container side chosen so the bed is ~this x as tall as wide (-)
-# Metrics
-WALL_LAYER = 2.0          # interior of a deposit: side walls and floor layer, in <d>
-SURFACE_LAYER = 3.0       # interior of a deposit: free-surface layer, in <d>
-GAP_TOLERANCE = 1e-2      # MC contacts: common-normal gap <= this x <d>
+# Metrics (the interior layers and contact gap are polyell.runs')
 RDF_BIN = 0.025           # g(r) bin width, in <d>
 MAX_ANGLE = 45.0          # force chains: branch vector within this of the major stress (deg)
 
@@ -50,7 +37,9 @@ METHOD_KEYS = ("mc", "dem", "mc_dem", "mc_mono")
 
 
 def options(argv):
-    from polyell import SHAPES as KNOWN
+    from polyell import SHAPES as KNOWN, Material, McOptions, RestCriterion
+
+    mat, mc, rest = Material(), McOptions(), RestCriterion()
 
     def shapes(text):
         names = [s.strip() for s in text.split(",") if s.strip()]
@@ -85,18 +74,18 @@ def options(argv):
     p.add_argument("--skip-dem", action="store_true", help="no DEM deposition")
     p.add_argument("--settle-mc", action="store_true",
                    help="also settle each MC packing by DEM (forces, force chains)")
-    p.add_argument("--tolerance", type=count(float, 1e-12), default=TOLERANCE,
+    p.add_argument("--tolerance", type=count(float, 1e-12), default=mc.tolerance,
                    help="MC convergence: mean relative overlap (-)")
     p.add_argument("--mc-max-steps", type=count(int, 1), default=MC_MAX_STEPS, help="MC step budget")
     p.add_argument("--dem-max-steps", type=count(int, 1), default=DEM_MAX_STEPS,
                    help="DEM step budget per run")
-    p.add_argument("--unbalanced-force", type=count(float, 1e-12), default=UNBALANCED_FORCE,
+    p.add_argument("--unbalanced-force", type=count(float, 1e-12), default=rest.unbalanced_force,
                    help="DEM rest: unbalanced-force ratio (-)")
-    p.add_argument("--young", type=count(float, 1.0), default=YOUNG, help="DEM Young's modulus (Pa)")
-    p.add_argument("--friction", type=count(float, 0.0), default=FRICTION, help="DEM friction (-)")
-    p.add_argument("--wall-layer", type=count(float, 0.0), default=WALL_LAYER,
+    p.add_argument("--young", type=count(float, 1.0), default=mat.young, help="DEM Young's modulus (Pa)")
+    p.add_argument("--friction", type=count(float, 0.0), default=mat.friction, help="DEM friction (-)")
+    p.add_argument("--wall-layer", type=count(float, 0.0), default=methods.WALL_LAYER,
                    help="deposit interior: wall and floor layer (<d>)")
-    p.add_argument("--surface-layer", type=count(float, 0.0), default=SURFACE_LAYER,
+    p.add_argument("--surface-layer", type=count(float, 0.0), default=methods.SURFACE_LAYER,
                    help="deposit interior: free-surface layer (<d>)")
     p.add_argument("--strict", action="store_true", help="exit 3 when a check FAILs")
     p.add_argument("--quiet", action="store_true", help="no progress lines")
@@ -115,24 +104,6 @@ def in_yade() -> bool:
     return "yade" in sys.modules or os.path.basename(sys.argv[0] if sys.argv else "").startswith("yade")
 
 
-def api():
-    """polyell's public names, falling back to polyell._core for names not re-exported yet."""
-    import polyell
-    from polyell import _core
-
-    class _Api:
-        def __getattr__(self, name):
-            v = getattr(polyell, name, None)
-            if v is None:
-                v = getattr(_core, name, None)
-            if v is None:
-                raise RuntimeError(f"polyell has no {name}: the engine is not built into this "
-                                   f"polyell ({os.path.dirname(polyell.__file__)})")
-            return v
-
-    return _Api()
-
-
 def log(args, text):
     if not args.quiet:
         print(f"[{PROG}] {text}", flush=True)
@@ -141,152 +112,35 @@ def log(args, text):
 # ----------------------------------------------------------------------------- packings
 
 
-@dataclass
-class Run:
-    """One packing: arrays in SI units, centroids and quaternions shape -> world.
-
-    MC: ``box_lo``/``box_size`` with ``periodic``; DEM: ``container`` (lo, hi) of the open
-    box. ``contacts``: dict of arrays i, j (j < 0 wall), normal, depth, point and, for DEM,
-    force (on i, N). ``wall_seconds``: the method's own time (placement + run)."""
-
-    method: str
-    shape: str
-    semi_axes: np.ndarray
-    positions: np.ndarray
-    orientations: np.ndarray
-    wall_seconds: float
-    box_lo: np.ndarray | None = None
-    box_size: np.ndarray | None = None
-    periodic: bool = False
-    container: tuple | None = None
-    contacts: dict | None = None
-    info: dict = field(default_factory=dict)
-    source: str = "run here"
-
-
 def material(args):
-    return api().Material(density=DENSITY, young=args.young, poisson=POISSON,
-                          friction=args.friction, restitution=RESTITUTION,
-                          local_damping=LOCAL_DAMPING)
+    """polyell.Material with the study's --young and --friction, the rest its defaults."""
+    from polyell import Material
+
+    return Material(young=args.young, friction=args.friction)
+
+
+def rest_criterion(args):
+    from polyell import RestCriterion
+
+    return RestCriterion(unbalanced_force=args.unbalanced_force, max_steps=args.dem_max_steps)
 
 
 def run_mc(semi_axes, shape, args, method="mc") -> Run:
-    pe = api()
-    t0, c0 = time.perf_counter(), time.process_time()
-    mc = pe.MonteCarloPacking(semi_axes, seed=args.seed, phi0=PHI0, boundary="periodic",
-                              tolerance=args.tolerance, threads=args.threads)
-    converged = mc.run(max_steps=args.mc_max_steps)
-    seconds, cpu = time.perf_counter() - t0, time.process_time() - c0
-    from polyell import metrics
-
-    gap = GAP_TOLERANCE * metrics.mean_equivalent_diameter(semi_axes)
-    contacts = {k: np.asarray(v) for k, v in dict(mc.contacts(gap_tolerance=gap)).items()}
-    if not converged:
-        raise RuntimeError(f"MC relaxation of {shape} did not converge in {mc.steps} steps "
-                           f"(mean relative overlap {mc.mean_relative_overlap:.3g} > tolerance "
-                           f"{args.tolerance:g}); raise --mc-max-steps or --tolerance")
-    return Run(method, shape, np.asarray(semi_axes, float), np.asarray(mc.positions, float),
-               np.asarray(mc.orientations, float), seconds,
-               box_lo=np.asarray(mc.box_lo, float), box_size=np.asarray(mc.box_size, float),
-               periodic=True, contacts=contacts,
-               info={"steps": int(mc.steps), "converged": bool(converged), "cpu_seconds": cpu,
-                     "mean_relative_overlap": float(mc.mean_relative_overlap),
-                     "engine_packing_fraction": float(mc.packing_fraction)})
-
-
-def container_width(semi_axes) -> float:
-    """Side of the square container: the bed about DEPOSIT_ASPECT x as tall as wide at
-    phi ~ 0.6 (its interior then survives the wall and surface layers), at least 2.5 x the
-    largest semi-axis."""
-    a = np.asarray(semi_axes, float)
-    volume = float(sum(api().PolyEllipsoid(r).volume for r in a))
-    return float(max((volume / (0.6 * DEPOSIT_ASPECT)) ** (1.0 / 3.0), 2.5 * a.max()))
-
-
-def dem_contacts(scene) -> dict:
-    raw = dict(scene.contacts())
-    return {k: np.asarray(raw[k]) for k in ("i", "j", "point", "normal", "depth", "force")}
-
-
-def rest(scene, args, shape, what):
-    """Run to rest; returns the stop reason.
-
-    The engine's rest (every particle slower than 1e-2 sqrt(g <d>) and the unbalanced-force
-    ratio below --unbalanced-force) is tried in chunks of REST_CHUNK steps. Between chunks a
-    deposit also counts as at rest when the force ratio is met and at most
-    MOVING_FRACTION of the particles are faster than that speed: without rolling resistance
-    a disc or spheroid on the free surface can roll on for ever, which would otherwise run
-    every deposit of oblates to the step cap."""
-    from polyell import metrics
-
-    g = float(np.linalg.norm(np.asarray(scene.gravity, float)))
-    v_rest = 1e-2 * math.sqrt(g * metrics.mean_equivalent_diameter(scene.semi_axes))
-    done = 0
-    while done < args.dem_max_steps:
-        chunk = min(REST_CHUNK, args.dem_max_steps - done)
-        start = scene.iteration
-        reason = str(scene.run_to_rest(max_speed=v_rest, unbalanced_force=args.unbalanced_force,
-                                       max_steps=chunk))
-        done += scene.iteration - start
-        if reason.startswith("blow_up"):
-            raise RuntimeError(f"{what} of {shape}: {reason}")
-        if reason == "rest":
-            return "rest"
-        moving = int(np.sum(np.linalg.norm(np.asarray(scene.velocities), axis=1) > v_rest))
-        if (scene.unbalanced_force() < args.unbalanced_force
-                and moving <= MOVING_FRACTION * len(scene.semi_axes)):
-            return f"rest ({moving} particle(s) still moving faster than {v_rest:.3g} m/s)"
-    return f"step_cap ({done} steps)"
+    run = methods.relax(semi_axes, seed=args.seed, boundary="periodic", tolerance=args.tolerance,
+                     threads=args.threads, max_steps=args.mc_max_steps, shape=shape)
+    run.method = method
+    return run
 
 
 def run_dem(semi_axes, shape, args) -> Run:
-    pe = api()
-    width = container_width(semi_axes)
-    t0, c0 = time.perf_counter(), time.process_time()
-    scene = pe.deposition_scene(semi_axes, material(args), width, args.seed, threads=args.threads)
-    reason = rest(scene, args, shape, "DEM deposition")
-    seconds, cpu = time.perf_counter() - t0, time.process_time() - c0
-    box = scene.container
-    return Run("dem", shape, np.asarray(semi_axes, float), np.asarray(scene.positions, float),
-               np.asarray(scene.orientations, float), seconds,
-               container=(np.asarray(box.lo, float), np.asarray(box.hi, float)),
-               contacts=dem_contacts(scene),
-               info={"steps": int(scene.iteration), "stop_reason": reason, "dt": float(scene.dt),
-                     "cpu_seconds": cpu, "container_width": width,
-                     "unbalanced_force": float(scene.unbalanced_force()),
-                     "start": "column placement (polyell.deposition_scene)"})
-
-
-def aabb_box(semi_axes, positions, orientations, clearance=1e-3):
-    """(lo, hi) just enclosing the particles' exact AABBs."""
-    from polyell import io
-
-    pe = api()
-    rot = io.quat_to_matrix(orientations)
-    lo, hi = np.full(3, np.inf), np.full(3, -np.inf)
-    for k, r in enumerate(semi_axes):
-        s = pe.PolyEllipsoid(r)
-        origin = positions[k] - rot[k] @ np.asarray(s.centroid)
-        blo, bhi = (np.asarray(v, float) for v in s.aabb(origin, orientations[k]))
-        lo, hi = np.minimum(lo, blo), np.maximum(hi, bhi)
-    pad = clearance * float(np.max(semi_axes))
-    return lo - pad, hi + pad
+    return methods.deposit(semi_axes, seed=args.seed, material=material(args),
+                        rest_criterion=rest_criterion(args), aspect=DEPOSIT_ASPECT, shape=shape,
+                        threads=args.threads)
 
 
 def settle_mc(mc: Run, args) -> Run:
-    """The MC packing (periodic images dropped) settled by DEM in an open box around it."""
-    pe = api()
-    lo, hi = aabb_box(mc.semi_axes, mc.positions, mc.orientations)
-    t0, c0 = time.perf_counter(), time.process_time()
-    scene = pe.DemScene(mc.semi_axes, mc.positions, mc.orientations, material=material(args),
-                        container=pe.Container(lo, hi), threads=args.threads)
-    reason = rest(scene, args, mc.shape, "MC -> DEM settle")
-    seconds, cpu = time.perf_counter() - t0, time.process_time() - c0
-    return Run("mc_dem", mc.shape, mc.semi_axes, np.asarray(scene.positions, float),
-               np.asarray(scene.orientations, float), seconds, container=(lo, hi),
-               contacts=dem_contacts(scene),
-               info={"steps": int(scene.iteration), "stop_reason": reason, "dt": float(scene.dt),
-                     "cpu_seconds": cpu, "start": "the MC packing, in a box around its AABBs"})
+    return methods.settle(mc, material=material(args), rest_criterion=rest_criterion(args),
+                       threads=args.threads)
 
 
 # ----------------------------------------------------------------------------- files
@@ -400,52 +254,6 @@ def _timed(seconds, name, f, *a, **k):
         seconds[name] = seconds.get(name, 0.0) + time.perf_counter() - t
 
 
-def deposit_box(run: Run):
-    """(lo, size) of a DEM deposit: the container's floor and sides, up to the free surface
-    (the highest particle AABB top)."""
-    lo, hi = (np.asarray(v, float) for v in run.container)
-    top = aabb_box(run.semi_axes, run.positions, run.orientations, clearance=0.0)[1][2]
-    return lo, np.array([hi[0], hi[1], max(top, lo[2])]) - lo
-
-
-def interior_fraction(a, x, q, lo, size, d, args):
-    """(FractionEstimate or None, wall layer, surface layer) of the deposit interior; the layers
-    (in <d>) are halved, down to 1/4 of the asked ones, while they leave no region or fewer
-    than 10 centroids inside."""
-    from polyell import metrics
-
-    wall, surf = args.wall_layer, args.surface_layer
-    for _ in range(3):
-        try:
-            est = metrics.interior_packing_fraction(a, x, q, box_lo=lo, box_size=size,
-                                                    wall_layer=wall * d, surface_layer=surf * d)
-            if metrics.in_region(x, est.lo, est.hi).sum() >= 10 and est.region_volume > 0:
-                return est, wall, surf
-        except ValueError:
-            pass
-        wall, surf = wall / 2, surf / 2
-    return None, args.wall_layer, args.surface_layer
-
-
-def periodic_contacts(a, x, q, box, gap):
-    """Geometric contacts in a periodic box: polyell.metrics, or the MC engine's own query where
-    the box is too small for metrics' minimum image (a body longer than half the box)."""
-    from polyell import metrics
-
-    try:
-        gc = metrics.geometric_contacts(a, x, q, **box, gap_tolerance=gap)
-        return ({"i": gc.i, "j": gc.j, "normal": gc.normal, "depth": gc.depth, "point": gc.point},
-                f"{gc.not_converged} queries not converged")
-    except ValueError as e:
-        if "too small" not in str(e):
-            raise
-    mc = api().MonteCarloPacking(a, positions=x, orientations=q, box_lo=box["box_lo"],
-                                 box_size=box["box_size"], boundary="periodic")
-    c = dict(mc.contacts(gap_tolerance=gap))
-    return ({k: np.asarray(c[k]) for k in ("i", "j", "normal", "depth", "point")},
-            "MonteCarloPacking.contacts: box too small for metrics' minimum image")
-
-
 def first_peak(r, g, fraction=0.9) -> float:
     """r of the first g(r) bin within 1 - ``fraction`` of the highest: the nearest-neighbour
     peak even where a later shell is as high (a simple cubic lattice: g(1) = g(sqrt 2))."""
@@ -466,35 +274,18 @@ def analyse(run: Run, args) -> Analysis:
     dem_like = run.contacts is not None and "force" in run.contacts and run.method in ("dem", "mc_dem")
 
     # packing fraction
-    if run.periodic:
-        phi = _timed(t, "packing fraction", metrics.packing_fraction, a, x, q,
-                     box_lo=run.box_lo, box_size=run.box_size, periodic=True)
-        row.update(packing_fraction=phi, packing_fraction_error=0.0)
-        details["packing_fraction_definition"] = "periodic box (exact)"
-        box = dict(box_lo=run.box_lo, box_size=run.box_size, periodic=True)
-    else:
-        if run.method in ("mc", "mc_mono"):  # an MC packing in a walled box (mc_relax.py --boundary walls)
-            lo, size = run.container[0], run.container[1] - run.container[0]
-        else:
-            lo, size = deposit_box(run)
-        box = dict(box_lo=lo, box_size=size, periodic=False)
-        est, wall, surf = _timed(t, "packing fraction", interior_fraction, a, x, q, lo, size, d, args)
-        if est is not None:
-            res.interior = (est.lo, est.hi)
-            inside = metrics.in_region(x, est.lo, est.hi)
-            row.update(packing_fraction=est.value, packing_fraction_error=est.standard_error)
-            details.update(interior_lo=est.lo, interior_hi=est.hi, interior_particles=int(inside.sum()),
-                           interior_sampled=est.sampled, wall_layer=wall, surface_layer=surf)
-            reduced = "" if (wall, surf) == (args.wall_layer, args.surface_layer) else (
-                f"; layers reduced from {args.wall_layer:g} / {args.surface_layer:g} <d>: "
-                "deposit too small")
-            details["packing_fraction_definition"] = (
-                f"interior region (walls and floor - {wall:g} <d>, free surface - {surf:g} <d>"
-                f"{reduced}), {int(inside.sum())} centroids inside")
-        else:
-            row.update(packing_fraction=None, packing_fraction_error=None)
-            details["packing_fraction_definition"] = ("no interior region even with thin layers: "
-                                                      "deposit too small")
+    lo, size, periodic = methods.measure_box(run)
+    box = dict(box_lo=lo, box_size=size, periodic=periodic)
+    phi = _timed(t, "packing fraction", methods.packing_fraction, run, wall_layer=args.wall_layer,
+                 surface_layer=args.surface_layer)
+    row.update(packing_fraction=phi.value, packing_fraction_error=phi.error)
+    details["packing_fraction_definition"] = phi.definition
+    if not periodic:
+        res.interior = phi.interior
+        if phi.interior is not None:
+            details.update(interior_lo=phi.interior[0], interior_hi=phi.interior[1],
+                           interior_particles=phi.particles_inside, interior_sampled=phi.sampled,
+                           wall_layer=phi.wall_layer, surface_layer=phi.surface_layer)
         lateral = (res.interior[0], res.interior[1]) if res.interior is not None else (None, None)
         surface = float(lo[2] + size[2])
         res.profile = _timed(t, "packing fraction profile", metrics.packing_fraction_profile,
@@ -508,16 +299,11 @@ def analyse(run: Run, args) -> Analysis:
         min_contacts = 2
         details["contacts_definition"] = "engine contacts (overlap > 0, force-carrying)"
     else:
-        if box["periodic"]:
-            c, note = _timed(t, "contacts", periodic_contacts, a, x, q, box, GAP_TOLERANCE * d)
-        else:
-            gc = _timed(t, "contacts", metrics.geometric_contacts, a, x, q, **box,
-                        gap_tolerance=GAP_TOLERANCE * d)
-            c = {"i": gc.i, "j": gc.j, "normal": gc.normal, "depth": gc.depth, "point": gc.point}
-            note = f"{gc.not_converged} queries not converged"
+        gap = methods.GAP_TOLERANCE * d
+        c, note = _timed(t, "contacts", methods.geometric_contacts, a, x, q, lo, size, periodic, gap)
         min_contacts = 4
-        details["contacts_definition"] = (f"geometric, common-normal gap <= {GAP_TOLERANCE:g} <d> "
-                                          f"= {GAP_TOLERANCE * d:.4g} m ({note})")
+        details["contacts_definition"] = (f"geometric, common-normal gap <= {methods.GAP_TOLERANCE:g} "
+                                          f"<d> = {gap:.4g} m ({note})")
     res.contacts = c
     i, j = np.asarray(c["i"]), np.asarray(c["j"])
     z = _timed(t, "coordination", metrics.coordination_number, n, i, j, min_contacts=min_contacts)
@@ -639,7 +425,7 @@ def shape_blocks(shape, analyses: dict, sizes, args):
     from matplotlib.figure import Figure as MplFigure
 
     from polyell import plots
-    from polyell.report import Figure, Figures, Heading, Paragraph, Table, figure_png, format_value
+    from polyell.report import Figure, Figures, Heading, Paragraph, Table, figure_png
 
     blocks = [Heading(f"Shape: {shape}", 2, anchor=f"shape-{shape}")]
     present = [m for m in METHOD_KEYS if m in analyses]
@@ -676,8 +462,8 @@ def shape_blocks(shape, analyses: dict, sizes, args):
     if normals or axes:
         cols, nrows = max(len(normals), len(axes)), int(bool(normals)) + int(bool(axes))
         fig = MplFigure(figsize=(3.0 * cols, 3.4 * nrows), dpi=100)
-        for r, (what, methods) in enumerate(p for p in (("normals", normals), ("axes", axes)) if p[1]):
-            for k, m in enumerate(methods):
+        for r, (what, keys) in enumerate(p for p in (("normals", normals), ("axes", axes)) if p[1]):
+            for k, m in enumerate(keys):
                 ax = fig.add_subplot(nrows, cols, r * cols + k + 1, projection="polar")
                 an = analyses[m]
                 dirs, title = ((an.normals, f"{_label(m)}\ncontact normals") if what == "normals"
@@ -747,6 +533,9 @@ def overview_figure(table, shapes, key, ylabel, name):
 
 
 def definitions(args):
+    from polyell import McOptions
+
+    mat, rest, mc = material(args), rest_criterion(args), McOptions()
     from polyell import metrics
     from polyell.report import Paragraph
 
@@ -761,7 +550,7 @@ def definitions(args):
         "packing's own fluctuation (which, for an interior of a few dozen particles, is larger). "
         "The profile uses slabs of about <d>/2 over the interior's lateral extent.",
         f"Coordination number Z: 2 x particle-particle contacts / particles counted (walls never count). "
-        f"MC: geometric contacts with common-normal gap <= {GAP_TOLERANCE:g} <d> (overlaps included). "
+        f"MC: geometric contacts with common-normal gap <= {methods.GAP_TOLERANCE:g} <d> (overlaps included). "
         "DEM: the engine's force-carrying contacts. Rattlers are removed iteratively: fewer than 4 "
         "contacts (d + 1, frictionless rule) for MC, fewer than 2 for frictional DEM packings.",
         f"g(r): centroid distances in units of <d>, bins of {RDF_BIN:g} <d>, ideal-gas normalisation; "
@@ -779,13 +568,14 @@ def definitions(args):
         "Kolmogorov-Smirnov statistic and p-value.",
         "Time: the method's own wall time (placement + run, MC to convergence, DEM to rest); metrics "
         "and plots are timed separately.",
-        f"DEM: Hertz-Mindlin, E = {args.young:g} Pa, ν = {POISSON:g}, μ = {args.friction:g}, e = "
-        f"{RESTITUTION:g}, ρ = {DENSITY:g} kg/m³, no local damping; particles start at rest in a "
-        "column (polyell.deposition_scene) over an open-top square box about "
-        f"{DEPOSIT_ASPECT:g} x as tall (filled) as wide. Rest: unbalanced-force ratio < "
-        f"{args.unbalanced_force:g} and every particle, or all but {100 * MOVING_FRACTION:g} % "
-        "(rolling at the surface), slower than 1e-2 sqrt(g <d>).",
-        f"MC: He et al. 1999 overlap relaxation with rotations, periodic box, start φ0 = {PHI0:g}, "
+        f"DEM: Hertz-Mindlin, E = {mat.young:g} Pa, ν = {mat.poisson:g}, μ = {mat.friction:g}, e = "
+        f"{mat.restitution:g}, ρ = {mat.density:g} kg/m³, local damping {mat.local_damping:g}; particles "
+        "start at rest in a column (polyell.deposition_scene) over an open-top square box about "
+        f"{DEPOSIT_ASPECT:g} x as tall (filled) as wide (polyell.methods.container_width). Rest "
+        f"(polyell.RestCriterion): unbalanced-force ratio < {rest.unbalanced_force:g} and every "
+        f"particle, or all but {100 * rest.moving_fraction:g} % (rolling at the surface), slower than "
+        "1e-2 sqrt(g <d>).",
+        f"MC: He et al. 1999 overlap relaxation with rotations, periodic box, start φ0 = {mc.phi0:g}, "
         f"converged at mean relative overlap < {args.tolerance:g}.",
     ))
 
@@ -889,7 +679,7 @@ def main(argv):
     blocks.append(rp.Paragraph(
         "φ: MC periodic box (exact); DEM interior region ± one standard error (see Definitions). Z: "
         "mean particle-particle contacts per particle, walls excluded; MC contacts with gap <= "
-        f"{GAP_TOLERANCE:g} <d>. Time: the method's wall time on this machine; CPU time: over all "
+        f"{methods.GAP_TOLERANCE:g} <d>. Time: the method's wall time on this machine; CPU time: over all "
         "its threads (the wall time exceeds it when other processes share the cores)."))
     extra = rp.study_table(table, shapes, methods=("mc_mono", "mc_dem"), omit_missing=True,
                            caption="Reference and settled packings")

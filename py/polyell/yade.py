@@ -4,6 +4,7 @@
     r = pe.monte_carlo(semi_axes, seed=1); r.run()   # MC relaxation (PolyEllipsoidMC)
     d = pe.deposition(semi_axes, seed=1); d.run()    # DEM deposition (PolyEllipsoidDeposition)
     pe.dem(semi_axes, positions, orientations, container=(lo, hi))
+    pe.settle()                                # DEM on the bodies in O.bodies (after an MC run)
     pe.run()                                   # the current relaxation or deposit; its reason
     pe.packing(), pe.packing_fraction(), pe.coordination_number()   # on current O.bodies
     pe.native_deposition(semi_axes, seed=1)    # the same in YADE's own loop
@@ -24,39 +25,14 @@ import numpy as np
 
 from polyell.yade_bridge import deposition as _deposition, relaxation as _relaxation
 from polyell.yade_bridge.bodies import body, centroid_pose, shape_pose
-from polyell.yade_bridge.deposition import Deposit, dem, deposition
-from polyell.yade_bridge.measure import coordination, packing_fraction as _packing_fraction
+from polyell.yade_bridge.deposition import Deposit, dem, deposition, settle
 from polyell.yade_bridge.plugin import engines, require_plugin, time_step
 from polyell.yade_bridge.relaxation import Relaxation, monte_carlo
 
 __all__ = ["Deposit", "Relaxation", "body", "centroid_pose", "coordination_number", "current",
-           "default_container_width", "dem", "deposition", "engines", "monte_carlo",
+           "dem", "deposition", "engines", "monte_carlo",
            "native_deposition", "packing", "packing_fraction", "rebuild", "require_plugin", "run",
-           "shape_pose", "time_step"]
-
-
-def _api():
-    """polyell's public names, falling back to polyell._core for names not re-exported yet."""
-    import polyell  # noqa: PLC0415
-    from polyell import _core  # noqa: PLC0415
-
-    class _Api:
-        def __getattr__(self, name):
-            v = getattr(polyell, name, None)
-            return v if v is not None else getattr(_core, name)
-
-    return _Api()
-
-
-def default_container_width(semi_axes) -> float:
-    """Square container side (m) for a roughly cubic bed: (total volume / 0.6)^(1/3), at
-    least three times the largest particle extent."""
-    from polyell import PolyEllipsoid  # noqa: PLC0415
-
-    a = np.asarray(semi_axes, float)
-    volume = sum(PolyEllipsoid(row).volume for row in a)
-    extent = float(np.max(a[:, 0::2] + a[:, 1::2]))
-    return float(max((volume / 0.6) ** (1.0 / 3.0), 3.0 * extent))
+           "settle", "shape_pose", "time_step"]
 
 
 def current():
@@ -124,29 +100,35 @@ def packing():
     return Packing(h.semi_axes, *state) if len(state) == 4 else Packing(h.semi_axes, *state, None, None)
 
 
-def _box():
+def _run():
+    """polyell.runs.Run of the current scene as O.bodies has it now."""
+    from polyell import runs  # noqa: PLC0415
+
     h = current()
+    p = packing()
     if isinstance(h, _relaxation.Relaxation):
         lo, size = h.box()
-        return lo, size, h.periodic
-    lo, hi = h.container
-    return lo, hi - lo, False
+        return runs.Run("mc", "", p.semi_axes, p.positions, p.orientations, 0.0, box_lo=lo,
+                        box_size=size, periodic=h.periodic,
+                        container=None if h.periodic else (lo, lo + size))
+    return runs.Run("dem", "", p.semi_axes, p.positions, p.orientations, 0.0, container=h.container)
 
 
 def packing_fraction():
-    """(value, definition) of the packing fraction of the bodies in O.bodies now."""
-    p = packing()
-    lo, size, periodic = _box()
-    return _packing_fraction(p.semi_axes, p.positions, p.orientations, box_lo=lo, box_size=size,
-                             periodic=periodic)
+    """(value, definition) of the packing fraction of the bodies in O.bodies now
+    (polyell.runs.packing_fraction)."""
+    from polyell import runs  # noqa: PLC0415
+
+    phi = runs.packing_fraction(_run())
+    return phi.value, phi.definition
 
 
 def coordination_number(min_contacts: int = 4):
-    """(mean Z, info dict) from the geometric contacts of the bodies in O.bodies now."""
-    p = packing()
-    lo, size, periodic = _box()
-    z, info, _ = coordination(p.semi_axes, p.positions, p.orientations, box_lo=lo, box_size=size,
-                              periodic=periodic, min_contacts=min_contacts)
+    """(mean Z, info dict) from the geometric contacts of the bodies in O.bodies now
+    (polyell.runs.coordination)."""
+    from polyell import runs  # noqa: PLC0415
+
+    z, info, _ = runs.coordination(_run(), min_contacts=min_contacts)
     return z, info
 
 

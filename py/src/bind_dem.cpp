@@ -8,6 +8,7 @@
 #include <sstream>
 
 #include "convert.hpp"
+#include "options.hpp"
 #include "dem/placement.hpp"
 #include "dem/scene.hpp"
 
@@ -44,32 +45,6 @@ pyb::array_t<double> rows3(std::size_t n, F f) {
     o[3 * i + 2] = v.z;
   }
   return out;
-}
-
-SceneOptions scene_options(const pyb::object& gravity, double dt_safety,
-                           const pyb::object& verlet_margin, int threads,
-                           const std::string& on_unstable_dt, double energy_tolerance) {
-  SceneOptions o;
-  if (on_unstable_dt == "adapt")
-    o.on_unstable_dt = SceneOptions::UnstableDt::Adapt;
-  else if (on_unstable_dt == "stop")
-    o.on_unstable_dt = SceneOptions::UnstableDt::Stop;
-  else if (on_unstable_dt == "ignore")
-    o.on_unstable_dt = SceneOptions::UnstableDt::Ignore;
-  else
-    throw std::invalid_argument("on_unstable_dt must be \"adapt\", \"stop\" or \"ignore\", got \"" +
-                                on_unstable_dt + "\"");
-  o.energy_tolerance = energy_tolerance;
-  o.gravity = to_vec3(gravity, "gravity");
-  o.dt_safety = dt_safety;
-  if (!verlet_margin.is_none()) {
-    o.verlet_margin = verlet_margin.cast<double>();
-    if (!(o.verlet_margin >= 0.0))
-      throw std::invalid_argument("verlet_margin must be >= 0 (metres) or None, got " +
-                                  std::to_string(o.verlet_margin));
-  }
-  o.threads = threads;
-  return o;
 }
 
 pyb::dict energy_dict(const EnergyBudget& e) {
@@ -203,20 +178,19 @@ shape -> world. ``dt = dt_safety * critical_dt`` (Rayleigh time of the smallest 
 ``threads`` = 0 uses the OpenMP default; results are identical for any thread count.)doc")
       .def(pyb::init([](const pyb::object& semi_axes, const pyb::object& positions,
                         const pyb::object& orientations, const Material& material,
-                        const pyb::object& container, const pyb::object& gravity, double dt_safety,
-                        const pyb::object& verlet_margin, int threads,
-                        const std::string& on_unstable_dt, double energy_tolerance) {
+                        const pyb::object& container, const pyb::object& options,
+                        const pyb::kwargs& overrides) {
              const Container box = container.is_none() ? Container{} : container.cast<Container>();
              return DemScene(to_shapes(semi_axes), to_vec3_rows(positions, "positions"),
                              to_quat_rows(orientations, "orientations"), material, box,
-                             scene_options(gravity, dt_safety, verlet_margin, threads,
-                                           on_unstable_dt, energy_tolerance));
+                             scene_options(options, overrides, "DemScene"));
            }),
            pyb::arg("semi_axes"), pyb::arg("positions"), pyb::arg("orientations"),
-           pyb::arg("material"), pyb::arg("container"),
-           pyb::arg("gravity") = pyb::make_tuple(0.0, 0.0, -9.81), pyb::arg("dt_safety") = SceneOptions{}.dt_safety,
-           pyb::arg("verlet_margin") = pyb::none(), pyb::arg("threads") = 0,
-           pyb::arg("on_unstable_dt") = "adapt", pyb::arg("energy_tolerance") = 0.5)
+           pyb::arg("material"), pyb::arg("container"), pyb::arg("options") = pyb::none(),
+           "DemScene(semi_axes, positions, orientations, material, container, "
+           "options=SceneOptions(), **fields): SceneOptions fields given by keyword change "
+           "``options``, e.g. ``DemScene(..., threads=1, dt_safety=0.2)``.")
+      .def_property_readonly("options", &DemScene::options, "the SceneOptions (a copy)")
       .def(
           "step",
           [](DemScene& s, long n) {
@@ -235,30 +209,19 @@ shape -> world. ``dt = dt_safety * critical_dt`` (Rayleigh time of the smallest 
           "naming the contact whose stiffness dt cannot resolve.")
       .def(
           "run_to_rest",
-          [](DemScene& s, const pyb::object& max_speed, double unbalanced_force, long max_steps,
-             int check_every, double moving_fraction) {
-            RestCriterion c;
-            c.max_speed = max_speed.is_none() ? -1.0 : max_speed.cast<double>();
-            if (!max_speed.is_none() && !(c.max_speed > 0.0))
-              throw std::invalid_argument("max_speed must be > 0 (m/s) or None, got " +
-                                          std::to_string(c.max_speed));
-            c.unbalanced_force = unbalanced_force;
-            c.max_steps = max_steps;
-            c.check_every = check_every;
-            c.moving_fraction = moving_fraction;
+          [](DemScene& s, const pyb::object& criterion, const pyb::kwargs& overrides) {
+            const RestCriterion c = rest_criterion(criterion, overrides, "run_to_rest");
             {
               pyb::gil_scoped_release release;
               s.run_to_rest(c);
             }
             return s.stop_message();
           },
-          pyb::arg("max_speed") = pyb::none(), pyb::arg("unbalanced_force") = 1e-2,
-          pyb::arg("max_steps") = 1000000, pyb::arg("check_every") = 50,
-          pyb::arg("moving_fraction") = 0.0,
-          "Step until the largest speed < max_speed (None: 1e-2 sqrt(|g| d_mean)) and the "
-          "unbalanced-force ratio < unbalanced_force, or max_steps. moving_fraction: share of "
-          "particles allowed at or above max_speed (rocking surface grains), default 0. "
-          "Returns \"rest\", \"step_cap\", \"blow_up: ...\" or \"unstable: ...\".")
+          pyb::arg("criterion") = pyb::none(),
+          "run_to_rest(criterion=RestCriterion(), **fields): step until at rest (see "
+          "RestCriterion; fields given by keyword change ``criterion``) or its max_steps. "
+          "Returns the stop message: \"rest\", \"step_cap\", \"blow_up: ...\" or "
+          "\"unstable: ...\"; ``stop`` is the StopReason.")
       .def(
           "save_state", [](const DemScene& s) { return pyb::bytes(s.save_state()); },
           "The dynamic state (positions, half-step velocities, contact springs and warm starts, "
@@ -323,6 +286,8 @@ shape -> world. ``dt = dt_safety * critical_dt`` (Rayleigh time of the smallest 
                              "Rayleigh time of the smallest semi-axis, s")
       .def_property_readonly("time", &DemScene::time, "s")
       .def_property_readonly("iteration", &DemScene::iteration)
+      .def_property_readonly("stop", &DemScene::stop_reason,
+                             "StopReason of the last run (StopReason.none before any stop)")
       .def_property_readonly("stop_reason", &DemScene::stop_message,
                              "\"rest\", \"step_cap\", \"blow_up: ...\" or \"\"")
       .def_property_readonly("verlet_margin", &DemScene::verlet_margin, "m")
@@ -371,20 +336,14 @@ shape -> world. ``dt = dt_safety * critical_dt`` (Rayleigh time of the smallest 
   m.def(
       "deposition_scene",
       [](const pyb::object& semi_axes, const Material& material, double container_width,
-         std::uint64_t seed, const pyb::object& gravity, double dt_safety,
-         const pyb::object& verlet_margin, int threads, int tries,
-         const std::string& on_unstable_dt, double energy_tolerance) {
+         std::uint64_t seed, const pyb::object& options, int tries, const pyb::kwargs& overrides) {
         ColumnOptions col;
         col.tries = tries;
         return deposition_scene(to_shapes(semi_axes), material, container_width, seed,
-                                scene_options(gravity, dt_safety, verlet_margin, threads,
-                                              on_unstable_dt, energy_tolerance),
-                                col);
+                                scene_options(options, overrides, "deposition_scene"), col);
       },
       pyb::arg("semi_axes"), pyb::arg("material"), pyb::arg("container_width"), pyb::arg("seed"),
-      pyb::arg("gravity") = pyb::make_tuple(0.0, 0.0, -9.81), pyb::arg("dt_safety") = SceneOptions{}.dt_safety,
-      pyb::arg("verlet_margin") = pyb::none(), pyb::arg("threads") = 0, pyb::arg("tries") = 8,
-      pyb::arg("on_unstable_dt") = "adapt", pyb::arg("energy_tolerance") = 0.5,
+      pyb::arg("options") = pyb::none(), pyb::arg("tries") = 8,
       "DemScene of the particles at rest in a column above the floor of an open-top box "
       "[-w/2, w/2]^2 x [0, top] (side walls as tall as the column), without overlap, with random "
       "orientations; deterministic for a seed. ValueError if a particle cannot fit the width.");

@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "convert.hpp"
+#include "options.hpp"
 #include "mc/mc_packing.hpp"
 
 namespace polyell::py {
@@ -64,7 +65,7 @@ window), "stall" (x(1 + growth_rate) on the same condition), "proportional"
 overlapping pairs of depth/(R_i+R_j), R = volume-equivalent radius (walls: depth/(2R_i));
 converged when eps < tolerance.
 
-Options: boundary "periodic"|"walls"; weight "pair" (w_ij = m_j/(m_i+m_j)) | "as-written"
+Options (McOptions fields, by keyword or ``options=``): boundary "periodic"|"walls"; weight "pair" (w_ij = m_j/(m_i+m_j)) | "as-written"
 (m_i/(m_i+m_j)); combine "sum"|"average" (1/n_i); update "jacobi" (parallel, order-free)
 | "sequential" (Gauss-Seidel in index order); relaxation omega in (0, 2]; max_rotation: cap
 on one step's angle (rad); skin, max_skin: bounds of the neighbour-list skin as multiples of
@@ -73,34 +74,11 @@ after one that lasted >= 4; max_skin = skin fixes it); kernel_tolerance: the rel
 contact-kernel residual, relative to the pair's size (depth error ~ its square; contacts()
 always uses 1e-8); threads: 0 = OpenMP default. Results are bitwise reproducible for a seed,
 independent of the thread count.)doc")
-      .def(pyb::init([](const pyb::object& semi_axes, std::uint64_t seed, double phi0,
-                        const std::string& boundary, const std::string& weight,
-                        const std::string& combine, const std::string& update, bool rotation,
-                        const std::string& growth, double growth_rate, int growth_window,
-                        double growth_progress, double tolerance, double relaxation,
-                        double max_rotation, double skin, double max_skin,
-                        double kernel_tolerance, int threads,
-                        const pyb::object& positions,
+      .def(pyb::init([](const pyb::object& semi_axes, std::uint64_t seed,
+                        const pyb::object& options, const pyb::object& positions,
                         const pyb::object& orientations, const pyb::object& box_size,
-                        const pyb::object& box_lo) {
-             McOptions o;
-             o.phi0 = phi0;
-             o.boundary = parse_boundary(boundary);
-             o.weight = parse_weight(weight);
-             o.combine = parse_combine(combine);
-             o.update = parse_update(update);
-             o.rotation = rotation;
-             o.growth.kind = parse_growth(growth);
-             o.growth.rate = growth_rate;
-             o.growth.window = growth_window;
-             o.growth.progress = growth_progress;
-             o.tolerance = tolerance;
-             o.relaxation = relaxation;
-             o.max_rotation = max_rotation;
-             o.skin = skin;
-             o.max_skin = max_skin;
-             o.contact.tolerance = kernel_tolerance;
-             o.threads = threads;
+                        const pyb::object& box_lo, const pyb::kwargs& overrides) {
+             const McOptions o = mc_options(options, overrides, "MonteCarloPacking");
              const auto axes = semi_axes_rows(semi_axes);
              const bool given = !positions.is_none() || !orientations.is_none() ||
                                 !box_size.is_none();
@@ -117,19 +95,15 @@ independent of the thread count.)doc")
                                           to_quat_rows(orientations, "orientations"), lo,
                                           box_vector(box_size, "box_size"), o);
            }),
-           pyb::arg("semi_axes"), pyb::arg("seed") = 0, pyb::arg("phi0") = 0.86,
-           pyb::arg("boundary") = "periodic", pyb::arg("weight") = "pair",
-           pyb::arg("combine") = "sum", pyb::arg("update") = "jacobi",
-           pyb::arg("rotation") = true, pyb::arg("growth") = std::string(to_string(GrowthSchedule{}.kind)),
-           pyb::arg("growth_rate") = GrowthSchedule{}.rate,
-           pyb::arg("growth_window") = GrowthSchedule{}.window,
-           pyb::arg("growth_progress") = GrowthSchedule{}.progress,
-           pyb::arg("tolerance") = 1e-4, pyb::arg("relaxation") = McOptions{}.relaxation,
-           pyb::arg("max_rotation") = McOptions{}.max_rotation,
-           pyb::arg("skin") = McOptions{}.skin, pyb::arg("max_skin") = McOptions{}.max_skin,
-           pyb::arg("kernel_tolerance") = McOptions{}.contact.tolerance, pyb::arg("threads") = 0,
+           pyb::arg("semi_axes"), pyb::arg("seed") = 0, pyb::arg("options") = pyb::none(),
            pyb::arg("positions") = pyb::none(), pyb::arg("orientations") = pyb::none(),
-           pyb::arg("box_size") = pyb::none(), pyb::arg("box_lo") = pyb::none())
+           pyb::arg("box_size") = pyb::none(), pyb::arg("box_lo") = pyb::none(),
+           "MonteCarloPacking(semi_axes, seed=0, options=McOptions(), positions=None, "
+           "orientations=None, box_size=None, box_lo=None, **fields): the options are "
+           "``options`` (default McOptions()) with any McOptions field given by keyword "
+           "changed, e.g. ``MonteCarloPacking(a, seed=1, tolerance=1e-5, boundary=\"walls\")``.")
+      .def_property_readonly("options", &MonteCarloPacking::options,
+                             "the McOptions of this relaxation (a copy)")
       .def(
           "step",
           [](MonteCarloPacking& mc, long k) {

@@ -27,15 +27,6 @@ TINY = ["--shapes", ",".join(SHAPES), "--n", "80", "--seed", "3", "--tolerance",
         "--unbalanced-force", "0.05", "--threads", "1", "--quiet"]
 
 
-def _has_engines():
-    import polyell
-    from polyell import _core
-
-    return all(hasattr(polyell, k) or hasattr(_core, k)
-               for k in ("MonteCarloPacking", "deposition_scene", "DemScene", "Material"))
-
-
-needs_engines = pytest.mark.skipif(not _has_engines(), reason="polyell's MC/DEM engines are not built")
 
 
 def compare(*args, timeout=120):
@@ -74,7 +65,6 @@ def _assert_physical(table, shapes=SHAPES, methods=("mc", "dem")):
             assert t is not None and math.isfinite(t) and t >= 0.0, (shape, method, t)
 
 
-@needs_engines
 def test_tiny_study_writes_the_report(tiny_study):
     out = tiny_study
     for name in ("report.html", "report.md", "study.json"):
@@ -96,7 +86,6 @@ def test_tiny_study_writes_the_report(tiny_study):
     assert not [f for _, _, fs in os.walk(out) for f in fs if f.endswith(".tmp")]
 
 
-@needs_engines
 def test_report_holds_the_table_and_the_checks(tiny_study):
     html = open(os.path.join(tiny_study, "report.html"), encoding="utf-8").read()
     md = open(os.path.join(tiny_study, "report.md"), encoding="utf-8").read()
@@ -116,7 +105,6 @@ def test_report_holds_the_table_and_the_checks(tiny_study):
     assert oblate and all(c["outcome"] == "N/A" for c in oblate)
 
 
-@needs_engines
 def test_from_reads_the_runs_and_gives_the_same_table(tiny_study, tmp_path):
     proc = compare("--from", os.path.join(tiny_study, "runs"), "--shapes", ",".join(SHAPES),
                    "--out", tmp_path / "again", "--quiet")
@@ -131,7 +119,6 @@ def test_from_reads_the_runs_and_gives_the_same_table(tiny_study, tmp_path):
     assert not os.path.exists(tmp_path / "again" / "runs")  # --from does not rewrite the runs
 
 
-@needs_engines
 def test_from_with_one_method_missing_reports_not_run(tiny_study, tmp_path):
     src = tmp_path / "only_mc"
     shutil.copytree(os.path.join(tiny_study, "runs", "sphere", "mc"), src / "sphere" / "mc")
@@ -175,7 +162,6 @@ def test_from_a_simple_cubic_lattice_gives_its_known_answers(tmp_path):
     assert checks["Poured frictional spheres (DEM interior)"] == "N/A"
 
 
-@needs_engines
 def test_bad_input_fails_with_a_clear_message(tmp_path):
     proc = compare("--shapes", "cube", "--out", tmp_path)
     assert proc.returncode == 2 and "unknown shape" in proc.stderr

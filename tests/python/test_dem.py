@@ -109,7 +109,7 @@ def test_rest_can_allow_a_fraction_of_moving_particles():
 
     kwargs = dict(max_speed=0.02, unbalanced_force=0.05, max_steps=100, check_every=50)
     strict = settled_then_kicked()
-    assert strict.run_to_rest(**kwargs) == "step_cap"  # moving_fraction 0: all must rest
+    assert strict.run_to_rest(moving_fraction=0.0, **kwargs) == "step_cap"  # all must rest
     lenient = settled_then_kicked()
     assert lenient.run_to_rest(moving_fraction=0.1, **kwargs) == "rest"
     assert lenient.max_speed() > 1.0

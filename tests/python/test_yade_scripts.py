@@ -30,14 +30,6 @@ SCRIPTS = os.path.join(SOURCE, "scripts")
 YADE_TESTS = os.path.join(SOURCE, "tests", "yade")
 
 
-def _has_dem():
-    import polyell
-    from polyell import _core
-
-    return hasattr(polyell, "DemScene") or hasattr(_core, "DemScene")
-
-
-needs_dem = pytest.mark.skipif(not _has_dem(), reason="polyell's DEM engine is not built")
 
 
 def yade(script, *args, timeout=60, gui=False):
@@ -165,7 +157,6 @@ def test_deposit_yade_engine_poly_ellipsoids(tmp_path, shape, law, extra):
     assert set(c["i"]) | set(c["j"][c["j"] >= 0]) == set(range(12))
 
 
-@needs_dem
 def test_deposit_polyell_engine(tmp_path):
     proc = yade(os.path.join(SCRIPTS, "deposit.py"), "--shape", "prolate", "--n", 10,
                 "--seed", 4, "--out", tmp_path, "--max-steps", 40000, "--quiet")
@@ -173,7 +164,6 @@ def test_deposit_polyell_engine(tmp_path):
     _check_deposit(tmp_path, 10)
 
 
-@needs_dem
 def test_deposit_polyell_engine_with_rolling_friction(tmp_path):
     proc = yade(os.path.join(SCRIPTS, "deposit.py"), "--shape", "oblate", "--n", 10,
                 "--seed", 4, "--out", tmp_path, "--max-steps", 40000, "--rolling-friction", 0.1,
@@ -184,8 +174,7 @@ def test_deposit_polyell_engine_with_rolling_friction(tmp_path):
 
 
 def test_deposit_from_mc_packing(mc_dir, tmp_path):
-    engine = "polyell" if _has_dem() else "yade"
-    args = ["--from", mc_dir, "--out", tmp_path, "--engine", engine, "--no-vtk", "--quiet"]
+    args = ["--from", mc_dir, "--out", tmp_path, "--engine", "polyell", "--no-vtk", "--quiet"]
     # Capped: the check is the hand-over, not the rest state.
     args += ["--max-steps", 20000]
     _ok(yade(os.path.join(SCRIPTS, "deposit.py"), *args))
@@ -307,7 +296,7 @@ def _interrupt(script, args, out, checkpoint_steps):
 @pytest.mark.parametrize("script, args, every", [
     # Sizes that run a second or more: the signal must land mid-run.
     pytest.param("deposit.py", ["--shape", "carrot", "--n", 300, "--seed", 3, "--max-steps", 6000],
-                 500, marks=needs_dem, id="dem"),
+                 500, id="dem"),
     pytest.param("mc_relax.py", ["--shape", "half-dome", "--n", 1000, "--seed", 5], 10, id="mc"),
 ])
 def test_resumed_run_matches_uninterrupted(script, args, every, tmp_path):
@@ -324,7 +313,6 @@ def test_resumed_run_matches_uninterrupted(script, args, every, tmp_path):
     assert (cut / "packing.csv").read_bytes() == (ref / "packing.csv").read_bytes()
 
 
-@needs_dem
 def test_damaged_engine_state_is_refused(tmp_path):
     at = _interrupt("deposit.py", ["--n", 200, "--seed", 1, "--max-steps", 20000], tmp_path, 200)
     ck = json.loads((tmp_path / "checkpoint" / "state.json").read_text())

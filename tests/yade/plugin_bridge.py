@@ -5,6 +5,8 @@
 
 - pe.monte_carlo(...).run() converges; pe.packing_fraction() / pe.coordination_number() of
   O.bodies agree with the engine; after O.save / O.load, pe.current() finds the engine again;
+- pe.monte_carlo(..., boundary="walls").run() then pe.settle().run(): the same bodies, relaxed,
+  then deposited under gravity in Wall bodies around them;
 - pe.deposition(...).run() rests; a body erased mid-run stops pe.run() by name and
   pe.rebuild() goes on without it; the packing has the other bodies.
 """
@@ -53,4 +55,17 @@ reason = pe.run()
 p = pe.packing()
 t.check(reason == "rest" and p.n == 39 and np.all(np.isfinite(p.positions)),
         f"the deposit goes on without it to {reason!r} ({p.n} particles)")
+# ---------------------------------------------------------------------- MC, then DEM, one scene
+O.reset()
+a = polyell.assembly("prolate", 60, 6)
+r = pe.monte_carlo(a, seed=6, boundary="walls", quiet=True)
+t.check(r.run() == "converged", "walls relaxation converges")
+relaxed = r.state()[0]
+d = pe.settle(quiet=True, young=1e8)
+t.check(list(d.body_ids) == list(r.body_ids) and not O.periodic and np.array_equal(d.state()[0], relaxed),
+        "pe.settle(): the same bodies, where the relaxation left them, in Wall bodies around them")
+reason = d.run(200000)
+final = d.state()[0]
+t.check(reason == "rest" and final[:, 2].mean() < relaxed[:, 2].mean(),
+        f"... settle under gravity to {reason!r} (mean height {relaxed[:, 2].mean():.3f} -> {final[:, 2].mean():.3f} m)")
 t.finish()

@@ -22,12 +22,13 @@ import plugin_util as t  # noqa: E402
 
 import polyell  # noqa: E402
 import polyell.yade as pe  # noqa: E402
+from polyell import runs  # noqa: E402
 from yade import utils, wrapper  # noqa: E402
 from yade.minieigenHP import Vector3  # noqa: E402
 
 semi = polyell.assembly("prolate", 40, 2)
 mat = polyell.Material(young=1e8)
-width = pe.default_container_width(semi)
+width = runs.container_width(semi)
 start = polyell.deposition_scene(semi, mat, width, 2, threads=1)
 x0, q0 = np.array(start.positions), np.array(start.orientations)
 lo, hi = np.array(start.container.lo), np.array(start.container.hi)
@@ -109,10 +110,10 @@ t.check(O.engines[0].steps == steps and np.array_equal(centroids(O, ids), end),
 O, ids = scene(stepsPerIteration=50)
 O.run(2, True)
 O.bodies.erase(ids[3])
-try:
-    O.run(2, True)
+try:  # O.step(): the error surfaces here (O.run's wait() can miss it on a loaded machine)
+    O.step()
     t.check(False, "an erased body stops the run")
-except RuntimeError as err:
+except (RuntimeError, ValueError) as err:
     t.check(f"body {ids[3]} was erased" in str(err), f"an erased body stops the run by name: {err}")
 O.engines[0].reset()
 O.run(2, True)
@@ -123,9 +124,9 @@ for what, add in (("sense = 0", lambda O: O.bodies.append(utils.wall(0, axis=2, 
                   ("Box", lambda O: O.bodies.append(utils.box((0, 0, 5), (1, 1, 1))))):
     O, ids = scene()
     add(O)
-    try:
-        O.run(2, True)
+    try:  # O.step(): the error surfaces here (O.run's wait() can miss it on a loaded machine)
+        O.step()
         t.check(False, f"a {what} body refused")
-    except RuntimeError as err:
+    except (RuntimeError, ValueError) as err:
         t.check(what.split()[0] in str(err), f"a {what} body refused by name: {err}")
 t.finish()

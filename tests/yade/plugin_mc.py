@@ -162,9 +162,9 @@ for attr, value, named in (("growth", "bogus", "bogus"), ("tolerance", -1.0, "to
     O = t.reset()
     O.bodies.append(pe.body([0.1] * 6, (0, 0, 0)))
     O.engines = [wrapper.PolyEllipsoidMC(**{attr: value})]
-    try:
-        O.run(2, True)
+    try:  # O.step(): the error surfaces here (O.run's wait() can miss it on a loaded machine)
+        O.step()
         t.check(False, f"{attr} = {value!r} refused")
-    except RuntimeError as e:
+    except (RuntimeError, ValueError) as e:
         t.check(named in str(e), f"{attr} = {value!r} refused by name: {e}")
 t.finish()

@@ -17,10 +17,8 @@ Output folder DIR:
 """
 from __future__ import annotations
 
-import argparse
 import contextlib
 import hashlib
-import math
 import os
 import signal
 import sys
@@ -29,7 +27,7 @@ import numpy as np
 
 from polyell import io
 
-__all__ = ["PeriodicOutputs", "checked", "load_checkpoint", "non_negative", "positive", "run_main", "save_state",
+__all__ = ["PeriodicOutputs", "load_checkpoint", "run_main", "save_state",
            "write_checkpoint", "write_history", "write_outputs"]
 
 
@@ -56,52 +54,6 @@ def _exit_after() -> bool:
         return bool(yade.runtime.opts.exitAfter)
     except (ImportError, AttributeError):
         return True
-
-
-def checked(kind, test, what):
-    """argparse type: parse with ``kind``, then require ``test``; the message names the value."""
-    def parse(text: str):
-        try:
-            v = kind(text)
-        except ValueError:
-            raise argparse.ArgumentTypeError(f"{text!r} is not a valid {kind.__name__}") from None
-        if isinstance(v, float) and not math.isfinite(v):
-            raise argparse.ArgumentTypeError(f"{text!r} is not finite")
-        if not test(v):
-            raise argparse.ArgumentTypeError(f"{text!r} must be {what}")
-        return v
-    parse.__name__ = kind.__name__
-    return parse
-
-
-def positive(kind):
-    return checked(kind, lambda v: v > 0, "> 0")
-
-
-def non_negative(kind):
-    return checked(kind, lambda v: v >= 0, ">= 0")
-
-
-def parse_args_resuming(parser: argparse.ArgumentParser, argv):
-    """parser.parse_args(argv); with --resume DIR, options not given on the command line take
-    the values the checkpoint's run was started with (DIR/checkpoint/state.json "parameters"),
-    so ``--resume DIR`` alone continues the same run, and --out defaults to DIR. ValueError
-    naming the file when the checkpoint cannot be read."""
-    args = parser.parse_args(argv)
-    if not getattr(args, "resume", None):
-        return args
-    path = os.path.join(args.resume, "checkpoint", "state.json")
-    params = io.read_summary(path, required=("parameters",))["parameters"]
-    if not isinstance(params, dict):
-        raise ValueError(f"{path}: 'parameters' is not an object")
-    known = {a.dest for a in parser._actions}
-    parser.set_defaults(**{k: v for k, v in params.items()
-                           if k in known and k not in ("resume", "out", "help")})
-    parser.set_defaults(out=None)
-    args = parser.parse_args(argv)
-    if args.out is None:
-        args.out = args.resume
-    return args
 
 
 def install_signal_handlers() -> None:

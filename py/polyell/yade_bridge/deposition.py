@@ -6,6 +6,7 @@ back every iteration; no Python per step).
     d = pe.deposition(polyell.assembly("carrot", 300, seed=0), seed=0)   # column start
     d.run()                               # "rest", "step_cap", "blow_up: ..." or "interrupted"
     d.state(), d.contacts(), d.engine.energy()
+    pe.monte_carlo(a, boundary="walls").run(); pe.settle().run()   # MC, then DEM, one scene
 
 Material and options take polyell's defaults (the C++ structs) unless given.
 """
@@ -18,7 +19,7 @@ import numpy as np
 
 from polyell.yade_bridge import frames
 
-__all__ = ["Deposit", "dem", "deposition"]
+__all__ = ["Deposit", "dem", "deposition", "settle"]
 
 
 class Deposit:
@@ -110,7 +111,8 @@ def dem(semi_axes, positions, orientations, *, container, velocities=None,
         restitution: float | None = None, local_damping: float | None = None,
         rolling_friction: float | None = None, rolling_damping: float | None = None,
         gravity=None, substeps: int = 200, max_speed: float | None = None,
-        unbalanced_force: float | None = None, threads: int | None = None,
+        unbalanced_force: float | None = None, moving_fraction: float | None = None,
+        threads: int | None = None,
         dt_safety: float | None = None, verlet_margin: float | None = None, quiet: bool = False,
         progress_seconds: float = 5.0) -> Deposit:
     """PolyEllipsoid bodies at the given state (positions: CENTROIDS, orientations shape ->
@@ -119,22 +121,48 @@ def dem(semi_axes, positions, orientations, *, container, velocities=None,
     saveState() / DemScene.save_state() snapshot (a checkpoint's state-*.bin) of these bodies:
     the deposit continues bitwise (ValueError if it does not fit). Units SI; None: polyell's
     default (polyell.Material, the engine's attributes)."""
-    import polyell  # noqa: PLC0415
-    from yade import utils, wrapper  # noqa: PLC0415
+    from yade import wrapper  # noqa: PLC0415
 
-    from polyell.yade_bridge.bodies import body, make_material  # noqa: PLC0415
+    from polyell.yade_bridge.bodies import body  # noqa: PLC0415
     from polyell.yade_bridge.plugin import require_plugin  # noqa: PLC0415
 
     w = require_plugin()
     O = wrapper.Omega()
-    m = polyell.Material()
-    mat = make_material(density=m.density if density is None else density,
-                        young=m.young if young is None else young,
-                        poisson=m.poisson if poisson is None else poisson,
-                        friction=m.friction if friction is None else friction, label="polyell")
+    mat = _material(density, young, poisson, friction)
     a = np.asarray(semi_axes, float).reshape(-1, 6)
     x = np.asarray(positions, float).reshape(len(a), 3)
     q = np.asarray(orientations, float).reshape(len(a), 4)
+    ids = O.bodies.append([body(a[k], x[k], q[k], material=mat) for k in range(len(a))])
+    if velocities is not None:
+        for k, i in enumerate(ids):
+            O.bodies[i].state.vel = frames.to_vector3(velocities[k])
+            O.bodies[i].state.angVel = frames.to_vector3(angular_velocities[k])
+    return _deposit(w, ids, a, container, mat, state, restitution, local_damping, rolling_friction,
+                    rolling_damping, gravity, substeps, max_speed, unbalanced_force,
+                    moving_fraction, threads, dt_safety, verlet_margin, quiet, progress_seconds)
+
+
+def _material(density, young, poisson, friction):
+    """A FrictMat of the given constants, polyell.Material's where None."""
+    import polyell  # noqa: PLC0415
+
+    from polyell.yade_bridge.bodies import make_material  # noqa: PLC0415
+
+    m = polyell.Material()
+    return make_material(density=m.density if density is None else density,
+                         young=m.young if young is None else young,
+                         poisson=m.poisson if poisson is None else poisson,
+                         friction=m.friction if friction is None else friction, label="polyell")
+
+
+def _deposit(w, ids, a, container, mat, state, restitution, local_damping, rolling_friction,
+             rolling_damping, gravity, substeps, max_speed, unbalanced_force, moving_fraction,
+             threads, dt_safety, verlet_margin, quiet, progress_seconds) -> Deposit:
+    """Wall bodies of the open-top box container = (lo, hi) (floor, x-, x+, y-, y+: wall k of
+    the contacts) and O.engines = [PolyEllipsoidDeposition, monitor] on the bodies ids."""
+    from yade import plot, utils, wrapper  # noqa: PLC0415
+
+    O = wrapper.Omega()
     lo, hi = (np.asarray(v, float) for v in container)
     walls = [utils.wall(float(lo[2]), axis=2, sense=1, material=mat),
              utils.wall(float(lo[0]), axis=0, sense=1, material=mat),
@@ -144,14 +172,10 @@ def dem(semi_axes, positions, orientations, *, container, velocities=None,
     wall_ids = list(O.bodies.append(walls))
     for i in wall_ids:
         O.bodies[i].shape.wire = True
-    ids = O.bodies.append([body(a[k], x[k], q[k], material=mat) for k in range(len(a))])
-    if velocities is not None:
-        for k, i in enumerate(ids):
-            O.bodies[i].state.vel = frames.to_vector3(velocities[k])
-            O.bodies[i].state.angVel = frames.to_vector3(angular_velocities[k])
     attrs = {"restitution": restitution, "localDamping": local_damping,
              "rollingFriction": rolling_friction, "rollingDamping": rolling_damping,
-             "maxSpeed": max_speed, "unbalancedForce": unbalanced_force, "threads": threads,
+             "maxSpeed": max_speed, "unbalancedForce": unbalanced_force,
+             "movingFraction": moving_fraction, "threads": threads,
              "dtSafety": dt_safety, "verletMargin": verlet_margin}
     engine = w.PolyEllipsoidDeposition(stepsPerIteration=int(substeps), label="polyell_dem",
                                        **{k: v for k, v in attrs.items() if v is not None})
@@ -164,8 +188,6 @@ def dem(semi_axes, positions, orientations, *, container, velocities=None,
     current = d
     if state is not None:
         engine.loadState(bytes(state))
-    from yade import plot  # noqa: PLC0415
-
     if not plot.plots:
         plot.plots = {"t": ("kinetic", "potential"), "t ": ("unbalanced",)}
     return d
@@ -174,19 +196,61 @@ def dem(semi_axes, positions, orientations, *, container, velocities=None,
 def deposition(semi_axes, seed: int = 0, *, container_width: float | None = None,
                **options) -> Deposit:
     """polyell.deposition_scene's column start (particles at rest over an open-top square box of
-    side container_width, m; default polyell.yade.default_container_width) as a Deposit.
+    side container_width, m; default polyell.runs.container_width) as a Deposit.
     options: as for dem()."""
     import polyell  # noqa: PLC0415
-
-    from polyell.yade import default_container_width  # noqa: PLC0415
+    from polyell import runs  # noqa: PLC0415
 
     a = np.asarray(semi_axes, float)
-    width = default_container_width(a) if container_width is None else float(container_width)
+    width = runs.container_width(a) if container_width is None else float(container_width)
     mat = polyell.Material(**{k: options[k] for k in ("density", "young", "poisson", "friction",
                                                        "restitution") if options.get(k) is not None})
     scene = polyell.deposition_scene(a, mat, width, int(seed))
     c = scene.container
     return dem(a, scene.positions, scene.orientations, container=(c.lo, c.hi), **options)
+
+
+def settle(container=None, clearance: float = 1e-3, *, density: float | None = None,
+           young: float | None = None, poisson: float | None = None,
+           friction: float | None = None, **options) -> Deposit:
+    """polyell's DEM on the dynamic PolyEllipsoid bodies already in O.bodies (a relaxed Monte
+    Carlo packing, say), the same bodies: the scene stops being periodic, they get the FrictMat
+    of the material constants (polyell.Material's where None; mass and inertia follow the
+    density), Wall bodies make the open-top box container = (lo, hi) (default: the particles'
+    polyell.runs.bounding_box, padded by clearance x the largest semi-axis), and O.engines =
+    [PolyEllipsoidDeposition, monitor]. options: as for dem()."""
+    from yade import wrapper  # noqa: PLC0415
+
+    from polyell import runs  # noqa: PLC0415
+    from polyell.yade_bridge.bodies import centroid_pose  # noqa: PLC0415
+    from polyell.yade_bridge.plugin import require_plugin  # noqa: PLC0415
+
+    w = require_plugin()
+    O = wrapper.Omega()
+    ids = [b.id for b in O.bodies if b is not None and b.dynamic and isinstance(b.shape, w.PolyEllipsoid)]
+    if not ids:
+        raise ValueError("settle(): O.bodies has no dynamic PolyEllipsoid body")
+    a = np.array([list(O.bodies[i].shape.semiAxes) for i in ids])
+    mat = _material(density, young, poisson, friction)
+    for i in ids:
+        b = O.bodies[i]
+        b.material = mat
+        b.state.mass = mat.density * b.shape.volume
+        b.state.inertia = b.shape.principalInertia * mat.density
+        b.state.vel = b.state.angVel = b.state.angMom = frames.to_vector3((0.0, 0.0, 0.0))
+    if container is None:
+        poses = [centroid_pose(O.bodies[i]) for i in ids]
+        container = runs.bounding_box(a, [p[0] for p in poses], [p[1] for p in poses], clearance)
+    O.periodic = False
+    defaults = dict(state=None, restitution=None, local_damping=None, rolling_friction=None,
+                    rolling_damping=None, gravity=None, substeps=200, max_speed=None,
+                    unbalanced_force=None, moving_fraction=None, threads=None, dt_safety=None, verlet_margin=None,
+                    quiet=False, progress_seconds=5.0)
+    bad = sorted(set(options) - set(defaults))
+    if bad:
+        raise ValueError(f"settle(): unknown option(s) {bad}")
+    defaults.update(options)
+    return _deposit(w, ids, a, container, mat, **defaults)
 
 
 current: Deposit | None = None

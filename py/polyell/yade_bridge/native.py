@@ -39,7 +39,8 @@ class NativeScene:
     """Bookkeeping of a YADE-native deposition: particle bodies, walls, frames, rest check."""
 
     def __init__(self, semi_axes, body_ids, body_to_shape, wall_ids, container, spheres: bool,
-                 max_speed: float, unbalanced_force: float, max_iterations: int, quiet: bool):
+                 max_speed: float, unbalanced_force: float, max_iterations: int, quiet: bool,
+                 moving_fraction: float = 0.0):
         self.semi_axes = np.asarray(semi_axes, float)
         self.body_ids = np.asarray(body_ids, np.int64)
         self.body_to_shape = np.asarray(body_to_shape, float)
@@ -48,6 +49,7 @@ class NativeScene:
         self.spheres = spheres
         self.max_speed = max_speed
         self.unbalanced_force = unbalanced_force
+        self.moving_fraction = moving_fraction
         self.max_iterations = int(max_iterations)
         self.quiet = quiet
         self.representation = "polyell"
@@ -66,13 +68,16 @@ class NativeScene:
         if self._t0 is None:
             self._t0 = self._last_print = now
         self.wall_seconds = now - self._t0
-        vmax = max((b.state.vel.norm() for b in (O.bodies[int(i)] for i in self.body_ids)), default=0.0)
+        speeds = [b.state.vel.norm() for b in (O.bodies[int(i)] for i in self.body_ids)]
+        vmax = max(speeds, default=0.0)
+        moving = sum(v >= self.max_speed for v in speeds)
         unb = utils.unbalancedForce()
         if not self.quiet and now - self._last_print > 5.0:
             self._last_print = now
             print(f"[polyell/yade] iter {O.iter}  t={O.time:.4g} s  max|v|={vmax:.3g} m/s  "
                   f"unbalanced={unb:.3g}  wall {self.wall_seconds:.1f} s", flush=True)
-        if O.iter > 100 and vmax < self.max_speed and unb < self.unbalanced_force:
+        # polyell.RestCriterion's rule (DemScene::run_to_rest), on YADE's own loop
+        if O.iter > 100 and moving <= self.moving_fraction * len(speeds) and unb < self.unbalanced_force:
             self.stop_reason = "rest"
         elif O.iter >= self.max_iterations:
             self.stop_reason = "step_cap"
@@ -137,7 +142,8 @@ def check() -> None:
         d = json.loads(wrapper.Omega().tags[TAG])
         _current = NativeScene(d["semi_axes"], d["body_ids"], d["body_to_shape"], d["wall_ids"],
                                d["container"], d["spheres"], d["max_speed"],
-                               d["unbalanced_force"], d["max_iterations"], quiet=False)
+                               d["unbalanced_force"], d["max_iterations"], quiet=False,
+                               moving_fraction=d.get("moving_fraction", 0.0))
     _current.check()
 
 
@@ -178,12 +184,12 @@ def _box_walls(lo, hi, material):
                       material=material) for cc, e in specs]
 
 
-def deposition(semi_axes, positions, orientations, *, container, density=2650.0, young=1e9,
-               poisson=0.25, friction=0.5, restitution=0.5, local_damping=None,
-               gravity=(0.0, 0.0, -9.81), dt_safety=None, representation="polyell", law="polyell",
-               rolling_friction=0.0, rolling_damping=None, grid_cells=None, surface_nodes=None,
-               max_speed=None, unbalanced_force=1e-2, max_iterations=2_000_000,
-               check_period=200, quiet=False) -> NativeScene:
+def deposition(semi_axes, positions, orientations, *, container, density=None, young=None,
+               poisson=None, friction=None, restitution=None, local_damping=None,
+               gravity=None, dt_safety=None, representation="polyell", law="polyell",
+               rolling_friction=None, rolling_damping=None, grid_cells=None, surface_nodes=None,
+               max_speed=None, unbalanced_force=None, moving_fraction=None,
+               max_iterations=2_000_000, check_period=200, quiet=False) -> NativeScene:
     """Build the YADE-loop scene of the particles (positions: CENTROIDS) in the open-top box
     container = (lo, hi); O.engines and O.dt are set, O.run() deposits. Returns the NativeScene.
 
@@ -191,7 +197,9 @@ def deposition(semi_axes, positions, orientations, *, container, density=2650.0,
     critical step (polyell.yade.time_step(); default polyell's DemScene value). local_damping:
     NewtonIntegrator damping (default 0; 0.3 for level sets, whose law has no dashpot).
     grid_cells (level sets): grid cells across the smallest semi-axis (default 4);
-    surface_nodes: LevelSet.nSurfNodes (default 102).
+    surface_nodes: LevelSet.nSurfNodes (default 102). Material constants, gravity and the
+    rest rule (max_speed, unbalanced_force, moving_fraction) default to polyell's
+    (polyell.Material, SceneOptions, RestCriterion).
     """
     global _current
     from polyell import PolyEllipsoid  # noqa: PLC0415
@@ -200,6 +208,18 @@ def deposition(semi_axes, positions, orientations, *, container, density=2650.0,
     from polyell.yade_bridge.bodies import body, make_material  # noqa: PLC0415
     from polyell.yade_bridge.plugin import engines, time_step  # noqa: PLC0415
 
+    import polyell  # noqa: PLC0415
+
+    m, rc = polyell.Material(), polyell.RestCriterion()
+    density = m.density if density is None else density
+    young = m.young if young is None else young
+    poisson = m.poisson if poisson is None else poisson
+    friction = m.friction if friction is None else friction
+    restitution = m.restitution if restitution is None else restitution
+    rolling_friction = m.rolling_friction if rolling_friction is None else rolling_friction
+    gravity = polyell.SceneOptions().gravity if gravity is None else gravity
+    unbalanced_force = rc.unbalanced_force if unbalanced_force is None else unbalanced_force
+    moving_fraction = rc.moving_fraction if moving_fraction is None else moving_fraction
     if representation not in REPRESENTATIONS:
         raise ValueError(f"representation must be one of {REPRESENTATIONS}, got {representation!r}")
     O = wrapper.Omega()
@@ -269,14 +289,15 @@ def deposition(semi_axes, positions, orientations, *, container, density=2650.0,
                          iterPeriod=int(check_period), label="polyell_rest")]
     O.dt = dt
     d_mean = 2.0 * float(np.mean([s.equivalent_radius for s in shapes]))
-    vmax = 1e-2 * math.sqrt(9.81 * d_mean) if max_speed is None else max_speed
+    vmax = 1e-2 * math.sqrt(float(np.linalg.norm(g)) * d_mean) if max_speed is None else max_speed
     _current = NativeScene(a, ids, body_to_shape, wall_ids, (lo.tolist(), hi.tolist()), spheres,
-                           vmax, unbalanced_force, max_iterations, quiet)
+                           vmax, unbalanced_force, max_iterations, quiet, moving_fraction)
     _current.representation, _current.law = representation, law_name
     O.tags[TAG] = json.dumps({"semi_axes": a.tolist(), "body_ids": list(map(int, ids)),
                               "body_to_shape": body_to_shape.tolist(), "wall_ids": wall_ids,
                               "container": _current.container, "spheres": spheres,
                               "max_speed": vmax, "unbalanced_force": unbalanced_force,
+                              "moving_fraction": moving_fraction,
                               "max_iterations": int(max_iterations),
                               "representation": representation, "law": law_name})
     return _current

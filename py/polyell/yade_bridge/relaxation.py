@@ -73,15 +73,17 @@ class Relaxation:
                 np.array([p[1] for p in poses]).reshape(-1, 4))
 
     def contacts(self) -> dict:
-        """MonteCarloPacking.contacts() of the bodies' poses now (pairs closer than its gap
-        tolerance, overlaps included): a geometric query of the current configuration."""
+        """MonteCarloPacking.contacts() of the bodies' poses now: the pairs within polyell.runs'
+        contact gap (GAP_TOLERANCE x <d>), overlaps included."""
         import polyell  # noqa: PLC0415
+        from polyell import metrics, runs  # noqa: PLC0415
 
         pos, ori = self.state()
         lo, size = self.box()
         mc = polyell.MonteCarloPacking(self.semi_axes, positions=pos, orientations=ori, box_lo=lo,
                                        box_size=size, boundary="periodic" if self.periodic else "walls")
-        return dict(mc.contacts())
+        gap = runs.GAP_TOLERANCE * metrics.mean_equivalent_diameter(self.semi_axes)
+        return {k: np.asarray(v) for k, v in dict(mc.contacts(gap_tolerance=gap)).items()}
 
     def monitor(self) -> None:
         """PyRunner body: yade.plot data and, every progress_seconds, a progress line."""

@@ -1,0 +1,113 @@
+# SPDX-License-Identifier: MIT
+"""The engines' option value classes (McOptions, SceneOptions, RestCriterion): defaults from the
+C++ structs, keyword overrides, validation naming the field, enums; the scripts' parameter
+tables built on them."""
+import os
+import runpy
+
+import numpy as np
+import pytest
+
+import polyell as pe
+from polyell import parameters
+
+SCRIPTS = os.path.join(os.environ.get("POLYELL_SOURCE_DIR") or os.path.dirname(os.path.dirname(
+    os.path.dirname(os.path.abspath(__file__)))), "scripts")
+
+
+@pytest.mark.parametrize("cls", [pe.McOptions, pe.SceneOptions, pe.RestCriterion])
+def test_value_classes_round_trip_and_compare(cls):
+    o = cls()
+    d = o.as_dict()
+    assert set(d) == set(cls.fields)
+    assert cls(**d) == o
+    first = cls.fields[-1]
+    assert o.replace(**{first: getattr(o, first)}) == o
+    assert repr(o).startswith(cls.__name__ + "(")
+
+
+@pytest.mark.parametrize("cls", [pe.McOptions, pe.SceneOptions, pe.RestCriterion])
+def test_unknown_field_is_named(cls):
+    with pytest.raises(ValueError, match="'speling'"):
+        cls(speling=1)
+
+
+@pytest.mark.parametrize("cls, field, value", [
+    (pe.McOptions, "phi0", 1.5), (pe.McOptions, "tolerance", -1.0), (pe.McOptions, "relaxation", 3.0),
+    (pe.SceneOptions, "dt_safety", 2.0), (pe.SceneOptions, "threads", -1),
+    (pe.RestCriterion, "moving_fraction", 1.0), (pe.RestCriterion, "unbalanced_force", 0.0),
+    (pe.RestCriterion, "check_every", 0)])
+def test_bad_values_are_named(cls, field, value):
+    with pytest.raises(ValueError, match=field):
+        cls(**{field: value})
+
+
+def test_enums_take_their_names_or_members():
+    o = pe.McOptions(boundary="walls", growth=pe.GrowthKind.stall, weight="as-written")
+    assert o.boundary == pe.McBoundary.walls and o.growth == pe.GrowthKind.stall
+    assert o.as_dict()["weight"] == "as-written" and o.update.label == "jacobi"
+    with pytest.raises(ValueError, match="'open'"):
+        pe.McOptions(boundary="open")
+    assert pe.SceneOptions(on_unstable_dt="stop").on_unstable_dt == pe.UnstableDt.stop
+
+
+def test_engines_take_an_options_object_or_its_fields_alike():
+    a = pe.assembly("prolate", 120, 2)
+    by_object = pe.MonteCarloPacking(a, seed=2, options=pe.McOptions(tolerance=1e-3, threads=1))
+    by_fields = pe.MonteCarloPacking(a, seed=2, tolerance=1e-3, threads=1)
+    assert by_object.options == by_fields.options and by_object.options.tolerance == 1e-3
+    by_object.run(max_steps=200)
+    by_fields.run(max_steps=200)
+    assert np.array_equal(by_object.positions, by_fields.positions)
+    # fields override the object
+    assert pe.MonteCarloPacking(a, options=pe.McOptions(tolerance=1e-3), tolerance=1e-2).options.tolerance == 1e-2
+    with pytest.raises(ValueError, match="MonteCarloPacking: unknown option 'tolerence'"):
+        pe.MonteCarloPacking(a, tolerence=1e-3)
+
+
+def test_scene_options_and_rest_criterion_reach_the_dem_scene():
+    a = np.full((30, 6), 0.5)
+    s = pe.deposition_scene(a, pe.Material(young=1e7), 4.0, 1, options=pe.SceneOptions(threads=1),
+                            dt_safety=0.2)
+    assert s.options.threads == 1 and s.options.dt_safety == 0.2
+    assert s.options.gravity.tolist() == pe.SceneOptions().gravity.tolist()
+    assert s.stop == pe.StopReason.none
+    reason = s.run_to_rest(pe.RestCriterion(max_steps=50), unbalanced_force=1e-9)
+    assert reason == "step_cap" and s.stop == pe.StopReason.step_cap
+    with pytest.raises(ValueError, match="run_to_rest: unknown option 'speed'"):
+        s.run_to_rest(speed=1.0)
+
+
+def test_defaults_are_the_engines_own():
+    # the YADE-free runs and the scripts' tables read the same structs: one default each
+    assert pe.McOptions().tolerance == 1e-4 and pe.McOptions().phi0 == 0.86
+    assert pe.RestCriterion().moving_fraction == 0.01
+    for name, struct in (("mc_relax.py", pe.McOptions()), ("deposit.py", pe.Material())):
+        table = {p.name: p for p in runpy.run_path(os.path.join(SCRIPTS, name),
+                                                   run_name="polyell_test")["PARAMETERS"]}
+        for field in ("tolerance", "phi0", "kernel_tolerance", "young", "poisson", "friction",
+                      "restitution", "density"):
+            if field in table and hasattr(struct, field):
+                assert table[field].default == getattr(struct, field), (name, field)
+
+
+@pytest.mark.parametrize("script", ["mc_relax.py", "deposit.py"])
+def test_parameter_table_fills_help_summary_and_resume(script, tmp_path):
+    ns = runpy.run_path(os.path.join(SCRIPTS, script), run_name="polyell_test")
+    table = ns["PARAMETERS"]
+    p = parameters.parser(script, "doc", table)
+    text = p.format_help()
+    for par in table:
+        assert par.option in text, par.option
+        if par.unit:
+            assert par.unit in text, (par.option, par.unit)
+    args = ns["options"](["--n", "77"])
+    rec = parameters.recorded(args, table)
+    assert set(rec) == {par.attribute for par in table} and rec["n"] == 77
+    # --resume: not given -> the checkpoint's value; given -> the command line's
+    from polyell import io
+
+    os.makedirs(tmp_path / "checkpoint")
+    io.write_summary(tmp_path / "checkpoint" / "state.json", {"parameters": dict(rec, seed=9, out="x")})
+    again = ns["options"](["--resume", str(tmp_path), "--n", "5"])
+    assert again.seed == 9 and again.n == 5 and again.out == str(tmp_path)
