@@ -12,6 +12,7 @@ Material and options take polyell's defaults (the C++ structs) unless given.
 """
 from __future__ import annotations
 
+import inspect
 import math
 import time
 
@@ -242,10 +243,10 @@ def settle(container=None, clearance: float = 1e-3, *, density: float | None = N
         poses = [centroid_pose(O.bodies[i]) for i in ids]
         container = runs.bounding_box(a, [p[0] for p in poses], [p[1] for p in poses], clearance)
     O.periodic = False
-    defaults = dict(state=None, restitution=None, local_damping=None, rolling_friction=None,
-                    rolling_damping=None, gravity=None, substeps=200, max_speed=None,
-                    unbalanced_force=None, moving_fraction=None, threads=None, dt_safety=None, verlet_margin=None,
-                    quiet=False, progress_seconds=5.0)
+    # dem()'s options and defaults, less what settle() sets itself (one list, in dem()'s signature)
+    own = ("semi_axes", "positions", "orientations", "container", "velocities",
+           "angular_velocities", "density", "young", "poisson", "friction")
+    defaults = {k: p.default for k, p in inspect.signature(dem).parameters.items() if k not in own}
     bad = sorted(set(options) - set(defaults))
     if bad:
         raise ValueError(f"settle(): unknown option(s) {bad}")
