@@ -53,7 +53,7 @@ ROOT = os.path.dirname(HERE)
 sys.path.insert(0, os.path.join(HERE, "peers"))
 
 import polyell  # noqa: E402
-from polyell import _core, metrics  # noqa: E402
+from polyell import _core, metrics, runs  # noqa: E402
 from polyell.io import atomic_write  # noqa: E402
 
 import liggghts  # noqa: E402  (bench/peers/liggghts.py)
@@ -62,11 +62,10 @@ SHAPES = ("sphere", "prolate", "oblate", "carrot", "half-dome")
 
 
 # ----------------------------------------------------------------------------- helpers
-def container_width(semi_axes, aspect=0.5):
-    """Square container so the bed is about 1/aspect times its width (at phi ~ 0.6), and at
-    least six of the longest semi-axes wide."""
-    v = sum(polyell.PolyEllipsoid(a).volume for a in semi_axes)
-    return float(max((v / 0.6 * aspect) ** (1.0 / 3.0), 6.0 * float(np.max(semi_axes))))
+def container_width(semi_axes):
+    """The bench's square container: polyell.runs.container_width's rule for a bed twice as
+    tall as wide (the deposits of the peers, shapes and knobs sections)."""
+    return runs.container_width(semi_axes, aspect=2.0)
 
 
 def timed(fn, *args, **kwargs):
@@ -312,15 +311,15 @@ def section_scaling(ctx):
                    "cpu_us_per_particle_step": 1e6 * cpu / (ctx.scaling_steps * n),
                    "peak_rss_growth_bytes_per_particle": max(after - before, 0) * 1024 / n}
             if n == ctx.scaling_sizes[min(1, len(ctx.scaling_sizes) - 1)]:
-                runs = []
+                trials = []
                 for _ in range(2):
                     s2 = _core.DemScene(semi, x, q, mat, _core.Container(lo, hi), threads=2)
                     s2.step(warmup)
                     _, wall2 = timed(s2.step, ctx.scaling_steps)
-                    runs.append((wall2, s2.positions.copy()))
-                row["openmp_speedup_2_threads"] = wall / min(w for w, _ in runs)
-                row["two_thread_runs_identical"] = bool(np.array_equal(runs[0][1], runs[1][1]))
-                row["one_vs_two_threads_identical"] = bool(np.array_equal(scene.positions, runs[0][1]))
+                    trials.append((wall2, s2.positions.copy()))
+                row["openmp_speedup_2_threads"] = wall / min(w for w, _ in trials)
+                row["two_thread_runs_identical"] = bool(np.array_equal(trials[0][1], trials[1][1]))
+                row["one_vs_two_threads_identical"] = bool(np.array_equal(scene.positions, trials[0][1]))
             rows.append(row)
             del scene
     # Exponent of cost per particle-step against n (0 = flat, O(n) total).
@@ -661,9 +660,9 @@ def section_yade_loop(ctx):
                          "steps": scene.iteration, "wall_seconds": wall, "stop_reason": reason,
                          "us_per_particle_step": 1e6 * wall / (scene.iteration * n), "dt": dt0,
                          "packing_fraction": _interior_phi_or_none((semi, scene.positions, scene.orientations), lo, hi)})
-            runs = [("polyell", "polyell")] + ([("polyell", "yade")] if shape == "prolate" else []) + (
+            variants = [("polyell", "polyell")] + ([("polyell", "yade")] if shape == "prolate" else []) + (
                 [("yade-sphere", "yade")] if shape == "sphere" else [])
-            for representation, law in runs:
+            for representation, law in variants:
                 engine = ("yade Sphere, Hertz-Mindlin" if representation == "yade-sphere"
                           else f"yade loop, {law} law")
                 try:
@@ -841,9 +840,92 @@ def plots(results, out):  # noqa: F811  (adds the yade_shapes plot)
     _plot_yade_shapes(results, out)
 
 
-def summary(results):  # noqa: F811  (adds the yade_shapes and yade_loop tables)
+def _run_script(name, args, tmp):
+    """(summary.json, process wall s) of yade -n -x scripts/<name> args (one thread)."""
+    out = os.path.join(tmp, f"{name}-{len(os.listdir(tmp))}")
+    cmd = ["yade", "-n", "-j", "1", "-x", os.path.join(ROOT, "scripts", name), *map(str, args),
+           "--out", out, "--quiet", "--threads", "1"]
+    t0 = time.perf_counter()
+    proc = subprocess.run(cmd, capture_output=True, text=True, timeout=3600, cwd=tmp,
+                          env=dict(os.environ, OMP_NUM_THREADS="1"))
+    wall = time.perf_counter() - t0
+    path = os.path.join(out, "summary.json")
+    if not os.path.exists(path):
+        raise RuntimeError(f"{name} failed ({proc.returncode}): {(proc.stdout + proc.stderr)[-1500:]}")
+    with open(path) as f:
+        return json.load(f), wall
+
+
+def section_scripts(ctx):
+    """What the YADE scripts add to the engines (issue 15): mc_relax.py and deposit.py on
+    carrots (one thread) against the same computation in polyell's engines called from Python
+    (polyell.runs.relax; deposition_scene + run_to_rest checked every 200 steps, as the script's
+    200 steps per YADE iteration). "run" is the script's own wall_seconds (YADE scene, engine,
+    measurements; not yade's start or the files); "process" adds yade's start and the output
+    files. MC: medians of 3 interleaved runs; DEM: one run each, overhead per step. Then the
+    DEM/MC ratio of both on the same assembly."""
+    if not yade_available():
+        raise RuntimeError("yade is not installed")
+    rows = []
+    sizes = (300,) if ctx.n_mc < 1000 else (300, 1000)
+    with tempfile.TemporaryDirectory() as tmp:
+        for n in sizes:
+            semi = polyell.assembly("carrot", n, ctx.seed)
+            engine, script, process = [], [], []
+            for _ in range(3):  # interleaved, medians: this machine drifts between runs
+                e = runs.relax(semi, ctx.seed, threads=1, shape="carrot")
+                engine.append(e.wall_seconds)
+                s, wall = _run_script("mc_relax.py", ["--shape", "carrot", "--n", n, "--seed", ctx.seed], tmp)
+                script.append(s["wall_seconds"])
+                process.append(wall)
+            rows.append({"method": "mc", "n": n, "engine_seconds": float(np.median(engine)),
+                         "engine_steps": e.info["steps"], "script_seconds": float(np.median(script)),
+                         "process_seconds": float(np.median(process)), "script_steps": s["steps"],
+                         "overhead": float(np.median(script) / np.median(engine)) - 1.0})
+        n = sizes[0]
+        semi = polyell.assembly("carrot", n, ctx.seed)
+        scene = _core.deposition_scene(semi, _core.Material(), runs.container_width(semi), ctx.seed,
+                                       threads=1)  # deposit.py's container and material
+        reason, wall = timed(scene.run_to_rest, check_every=200, max_steps=400_000)
+        s, process = _run_script("deposit.py", ["--shape", "carrot", "--n", n, "--seed", ctx.seed], tmp)
+        rows.append({"method": "dem", "n": n, "engine_seconds": wall, "engine_steps": scene.iteration,
+                     "engine_stop": reason, "script_seconds": s["wall_seconds"], "process_seconds": process,
+                     "script_steps": s["steps"], "script_stop": s["stop_reason"],
+                     # per step: the script's bodies start from rounded centroid poses, so its
+                     # deposit takes another path and rests at another step
+                     "overhead": (s["wall_seconds"] / s["steps"]) / (wall / scene.iteration) - 1.0})
+    mc = next(r for r in rows if r["method"] == "mc" and r["n"] == n)
+    dem = rows[-1]
+    rows.append({"method": "dem/mc", "n": n, "engine_ratio": dem["engine_seconds"] / mc["engine_seconds"],
+                 "script_ratio": dem["script_seconds"] / mc["script_seconds"],
+                 "process_ratio": dem["process_seconds"] / mc["process_seconds"]})
+    return rows
+
+
+SECTIONS["scripts"] = section_scripts
+
+
+def _summary_scripts(results):
+    rows = results.get("scripts", {}).get("rows", [])
+    if not rows:
+        return ""
+    lines = ["## scripts: the YADE scripts vs the engines (carrots, one thread)", "",
+             "| method | n | engine s (steps) | script run s (steps) | + yade start, files s | overhead (DEM: per step) |",
+             "|---|---|---|---|---|---|"]
+    for r in rows:
+        if "overhead" in r:
+            lines.append(f"| {r['method']} | {r['n']} | {_fmt(r['engine_seconds'])} ({r['engine_steps']}) | "
+                         f"{_fmt(r['script_seconds'])} ({r['script_steps']}) | {_fmt(r['process_seconds'])} | "
+                         f"{100 * r['overhead']:+.1f} % |")
+        else:
+            lines += ["", f"DEM/MC wall-time ratio, {r['n']} carrots: engines {_fmt(r['engine_ratio'])}, "
+                          f"scripts {_fmt(r['script_ratio'])} (with yade's start and files {_fmt(r['process_ratio'])})"]
+    return "\n".join(lines) + "\n"
+
+
+def summary(results):  # noqa: F811  (adds the yade_shapes, yade_loop and scripts tables)
     return (_summary_without_yade_shapes(results) + "\n" + _summary_yade_shapes(results) + "\n"
-            + _summary_yade_loop(results))
+            + _summary_yade_loop(results) + "\n" + _summary_scripts(results))
 
 
 class Context:

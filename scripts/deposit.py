@@ -92,7 +92,7 @@ def options(argv):
     return parse(p, argv, PARAMETERS)
 
 
-def start_state(args):
+def start_state(args, material):
     """(semi_axes, positions, orientations, container (lo, hi), shape name, placement note)."""
     from polyell import io, runs
     from polyell.yade_bridge import cli
@@ -109,7 +109,7 @@ def start_state(args):
         return p.semi_axes, p.positions, p.orientations, (lo, hi), shape, f"from {path}"
     a = polyell.assembly(args.shape, args.n, args.seed)
     width = args.container_width or runs.container_width(a)
-    scene = polyell.deposition_scene(a, _material(args), float(width), int(args.seed))
+    scene = polyell.deposition_scene(a, material, float(width), int(args.seed))
     pos = np.asarray(scene.positions, float)
     ori = np.asarray(scene.orientations, float)
     top = float((pos[:, 2] + 2.0 * a.max(axis=1)).max())
@@ -137,6 +137,7 @@ def main(argv):
     O = wrapper.Omega()
     t_start = time.perf_counter()
     params = recorded(args, PARAMETERS)
+    material = _material(args)
     steps_before = 0
     if args.resume:
         packing, state = cli.load_checkpoint(args.resume, "dem_deposition")
@@ -147,21 +148,18 @@ def main(argv):
         vel, ang = packing.velocities, packing.angular_velocities
         engine_state = cli.load_engine_state(args.resume, state)
     else:
-        a, pos, ori, container, shape, note = start_state(args)
+        a, pos, ori, container, shape, note = start_state(args, material)
         vel = ang = engine_state = None
     if engine_state is None:  # a snapshot's bodies may rest pressed into the walls
         cli.check_container(a, pos, ori, container[0], container[1], "start state")
     gravity = (0.0, 0.0, -args.gravity)
-    material = dict(density=args.density, young=args.young, poisson=args.poisson,
-                    friction=args.friction, restitution=args.restitution)
 
     if args.engine == "polyell":
         d = pe.dem(a, pos, ori, container=container, velocities=vel, angular_velocities=ang,
-                   state=engine_state, local_damping=args.local_damping,
-                   rolling_friction=args.rolling_friction, rolling_damping=args.rolling_damping,
-                   substeps=args.substeps, max_speed=args.max_speed,
-                   unbalanced_force=args.unbalanced_force, moving_fraction=args.moving_fraction,
-                   gravity=gravity, threads=args.threads, quiet=args.quiet, **material)
+                   state=engine_state, material=material, substeps=args.substeps,
+                   max_speed=args.max_speed, unbalanced_force=args.unbalanced_force,
+                   moving_fraction=args.moving_fraction, gravity=gravity, threads=args.threads,
+                   quiet=args.quiet)
         if engine_state is not None:
             steps_before = 0  # the engine's count goes on from the snapshot's
         cli.PeriodicOutputs(
@@ -173,29 +171,33 @@ def main(argv):
             checkpoint_every=args.checkpoint_every, vtk_every=args.vtk_every,
             engine_state=lambda: d.engine.saveState() if d.steps else None).install()
         cli.install_signal_handlers()
+        t_run = time.perf_counter()
         reason = d.run(max(1, args.max_steps - steps_before - d.steps))
+        t_measure = time.perf_counter()
         pos, ori, vel, ang = d.state()
         contacts = d.contacts()
         steps = steps_before + d.steps
         e = d.engine
+        history = d.history.rows
         extra = {"dt": float(e.dtStep), "energy": {k: float(v) for k, v in dict(e.energy()).items()},
                  "unbalanced_force": float(e.unbalanced), "max_speed": float(e.speed),
                  "engine": "PolyEllipsoidDeposition"}
     else:
-        sc = native.deposition(a, pos, ori, container=container, gravity=gravity,
-                               local_damping=args.local_damping, law=args.law,
-                               rolling_friction=args.rolling_friction,
-                               rolling_damping=args.rolling_damping, max_speed=args.max_speed,
-                               unbalanced_force=args.unbalanced_force,
+        sc = native.deposition(a, pos, ori, container=container, material=material,
+                               gravity=gravity, local_damping=args.local_damping, law=args.law,
+                               max_speed=args.max_speed, unbalanced_force=args.unbalanced_force,
                                moving_fraction=args.moving_fraction,
-                               max_iterations=args.max_steps, quiet=args.quiet, **material)
+                               max_iterations=args.max_steps, quiet=args.quiet)
         cli.install_signal_handlers()
+        t_run = time.perf_counter()
         O.run()
         O.wait()
+        t_measure = time.perf_counter()
         reason = sc.stop_reason or "paused"
         pos, ori, vel, ang = sc.state()
         contacts = sc.contacts()
         steps = int(O.iter)
+        history = None
         extra = {"dt": float(O.dt), "bodies": "PolyEllipsoid", "law": sc.law}
     if cli.install_signal_handlers.received:
         reason = "interrupted"
@@ -212,6 +214,8 @@ def main(argv):
         "packing_fraction_definition": phi.definition,
         "coordination_number": z, "coordination": z_info,
         "steps": steps, "stop_reason": reason, "wall_seconds": time.perf_counter() - t_start,
+        "seconds": {"setup": t_run - t_start, "run": t_measure - t_run,
+                    "measure": time.perf_counter() - t_measure},
         "max_overlap": float(np.max(contacts["depth"])) if len(contacts["depth"]) else 0.0,
         "container_lo": lo, "container_hi": hi,
         "yade": {"iterations": int(O.iter), "time": float(O.time), "dt": float(O.dt)},
@@ -219,7 +223,7 @@ def main(argv):
     }
     cli.write_outputs(args.out, semi_axes=a, positions=pos, orientations=ori, velocities=vel,
                       angular_velocities=ang, contacts=contacts, summary=summary,
-                      container=container, vtk=not args.no_vtk)
+                      container=container, vtk=not args.no_vtk, history=history)
     if not args.quiet:
         print(f"[polyell] {reason}: phi = {phi.value}, Z = {z:.3f}, steps = {steps}, "
               f"outputs in {os.path.abspath(args.out)}", flush=True)

@@ -89,7 +89,9 @@ def main(argv):
         checkpoint_every=args.checkpoint_every, vtk_every=args.vtk_every,
         engine_state=engine_state).install()
     cli.install_signal_handlers()
+    t_run = time.perf_counter()
     reason = r.run(max(1, args.max_steps - steps_before - r.steps))
+    t_measure = time.perf_counter()
 
     pos, ori = r.state()
     box_lo, box_size = r.box()
@@ -111,13 +113,16 @@ def main(argv):
         "steps": steps_before + r.steps, "converged": r.converged,
         "mean_relative_overlap": float(e.meanOverlap),
         "stop_reason": reason, "wall_seconds": time.perf_counter() - t_start,
+        "seconds": {"setup": t_run - t_start, "run": t_measure - t_run,
+                    "measure": time.perf_counter() - t_measure},
         "box_lo": box_lo, "box_size": box_size, "boundary": args.boundary,
         "yade": {"iterations": int(O.iter), "time": float(O.time), "dt": float(O.dt),
                  "engine": "PolyEllipsoidMC"},
         "parameters": params,
     }
     cli.write_outputs(args.out, semi_axes=r.semi_axes, positions=pos, orientations=ori,
-                      contacts=contacts, summary=summary, container=container, vtk=not args.no_vtk)
+                      contacts=contacts, summary=summary, container=container, vtk=not args.no_vtk,
+                      history=r.history.rows)
     if not args.quiet:
         print(f"[polyell] {reason}: phi = {phi.value}, Z = {z:.3f}, steps = {summary['steps']}, "
               f"outputs in {os.path.abspath(args.out)}", flush=True)

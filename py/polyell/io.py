@@ -371,6 +371,12 @@ def surface_mesh(shape, n_lat: int = 8, n_lon: int = 16):
     surface, so the grid's triangles mesh the surface. Returns (vertices (V, 3) in the shape
     frame, triangles (T, 3) int indices, counter-clockwise seen from outside).
     """
+    dirs, tris = _mesh_directions(n_lat, n_lon)
+    return np.asarray(shape.support(dirs), dtype=float), tris
+
+
+def _mesh_directions(n_lat: int, n_lon: int):
+    """surface_mesh's directions (V, 3) and triangles (T, 3), the same for every shape."""
     if n_lat < 2 or n_lon < 3:
         raise ValueError(f"n_lat must be >= 2 and n_lon >= 3, got {n_lat}, {n_lon}")
     theta = np.pi * np.arange(1, n_lat) / n_lat
@@ -379,7 +385,6 @@ def surface_mesh(shape, n_lat: int = 8, n_lon: int = 16):
     ring = np.stack([st * np.cos(phi)[None], st * np.sin(phi)[None], np.broadcast_to(ct, (n_lat - 1, n_lon))],
                     axis=-1).reshape(-1, 3)
     dirs = np.vstack([[0.0, 0.0, 1.0], ring, [0.0, 0.0, -1.0]])
-    verts = np.asarray(shape.support(dirs), dtype=float)
     top, bottom = 0, len(dirs) - 1
     ring_index = lambda r, c: 1 + r * n_lon + (c % n_lon)  # noqa: E731
     tris = []
@@ -392,7 +397,7 @@ def surface_mesh(shape, n_lat: int = 8, n_lon: int = 16):
             a2, b2 = ring_index(r + 1, c), ring_index(r + 1, c + 1)
             tris.append((a, a2, b2))
             tris.append((a, b2, b))
-    return verts, np.asarray(tris, dtype=np.int64)
+    return dirs, np.asarray(tris, dtype=np.int64)
 
 
 def quat_to_matrix(q) -> np.ndarray:
@@ -407,11 +412,13 @@ def quat_to_matrix(q) -> np.ndarray:
 
 
 def write_vtk_particles(path, semi_axes, positions, orientations, cell_data=None,
-                        n_lat: int = 8, n_lon: int = 16) -> None:
-    """Legacy ASCII VTK PolyData of every particle's surface mesh (loads in ParaView).
+                        n_lat: int = 8, n_lon: int = 16, binary: bool = True) -> None:
+    """Legacy VTK PolyData of every particle's surface mesh (loads in ParaView and VisIt).
 
     ``positions`` are centroids, ``orientations`` shape -> world. ``cell_data``: name ->
     (n,) or (n, 3) per-particle values, repeated on each of its triangles; "id" is added.
+    binary: the legacy format's BINARY encoding (big-endian float64 points and values, int32
+    connectivity; about 3x smaller than ASCII and 20x faster to write), else ASCII.
     """
     from polyell import PolyEllipsoid  # the compiled core; imported late so io loads without it
 
@@ -419,26 +426,23 @@ def write_vtk_particles(path, semi_axes, positions, orientations, cell_data=None
     n = len(semi_axes)
     positions = np.asarray(positions, float).reshape(n, 3)
     rot = quat_to_matrix(np.asarray(orientations, float).reshape(n, 4))
-    pts, polys, owner = [], [], []
-    offset = 0
-    for k in range(n):
+    dirs, tris = _mesh_directions(n_lat, n_lon)
+    v = len(dirs)
+    pts = np.empty((n, v, 3))
+    for k in range(n):  # one support call per particle; the triangles are the same for all
         shape = PolyEllipsoid(semi_axes[k])
-        v, t = surface_mesh(shape, n_lat, n_lon)
-        world = (v - np.asarray(shape.centroid)) @ rot[k].T + positions[k]
-        pts.append(world)
-        polys.append(t + offset)
-        owner.append(np.full(len(t), k))
-        offset += len(v)
-    pts = np.vstack(pts) if pts else np.zeros((0, 3))
-    polys = np.vstack(polys) if polys else np.zeros((0, 3), np.int64)
-    owner = np.concatenate(owner) if owner else np.zeros(0, np.int64)
+        pts[k] = np.asarray(shape.support(dirs), float) - np.asarray(shape.centroid)
+    pts = np.einsum("kij,kvj->kvi", rot, pts) + positions[:, None, :]
+    polys = (tris[None] + v * np.arange(n)[:, None, None]).reshape(-1, 3)
+    owner = np.repeat(np.arange(n), len(tris))
     data = {"id": np.arange(n)}
     data.update(cell_data or {})
-    _write_polydata(path, pts, polys, {name: np.asarray(v)[owner] for name, v in data.items()},
-                    title=f"polyell particles n={n}")
+    _write_polydata(path, pts.reshape(-1, 3), polys,
+                    {name: np.asarray(val)[owner] for name, val in data.items()},
+                    title=f"polyell particles n={n}", binary=binary)
 
 
-def write_vtk_box(path, lo, hi, open_top: bool = True) -> None:
+def write_vtk_box(path, lo, hi, open_top: bool = True, binary: bool = True) -> None:
     """Legacy VTK PolyData of a box's faces (the container; the top face omitted if open)."""
     lo, hi = np.asarray(lo, float), np.asarray(hi, float)
     corners = np.array([[lo[0] if i & 1 == 0 else hi[0], lo[1] if i & 2 == 0 else hi[1],
@@ -446,28 +450,40 @@ def write_vtk_box(path, lo, hi, open_top: bool = True) -> None:
     faces = [(0, 2, 3, 1), (0, 1, 5, 4), (2, 6, 7, 3), (0, 4, 6, 2), (1, 3, 7, 5)]
     if not open_top:
         faces.append((4, 5, 7, 6))
-    _write_polydata(path, corners, np.asarray(faces), {}, title="polyell container")
+    _write_polydata(path, corners, np.asarray(faces), {}, title="polyell container", binary=binary)
 
 
-def _write_polydata(path, points, polys, cell_data: dict, title: str) -> None:
-    buf = _io.StringIO()
-    buf.write(f"# vtk DataFile Version 3.0\n{title}\nASCII\nDATASET POLYDATA\n")
-    buf.write(f"POINTS {len(points)} double\n")
-    np.savetxt(buf, points, fmt="%.9g")
+def _write_polydata(path, points, polys, cell_data: dict, title: str, binary: bool) -> None:
+    """Legacy VTK 3.0 POLYDATA; binary: big-endian blocks (the legacy format's BINARY)."""
+    out = _io.BytesIO()
+
+    def block(values, kind: str, fmt: str) -> None:
+        values = np.asarray(values)
+        if binary:
+            out.write(np.ascontiguousarray(values, dtype=">f8" if kind == "double" else ">i4").tobytes())
+            out.write(b"\n")
+        else:
+            text = _io.StringIO()
+            np.savetxt(text, values.reshape(len(values), -1), fmt=fmt)
+            out.write(text.getvalue().encode())
+
+    out.write(f"# vtk DataFile Version 3.0\n{title}\n{'BINARY' if binary else 'ASCII'}\n"
+              f"DATASET POLYDATA\nPOINTS {len(points)} double\n".encode())
+    block(points, "double", "%.17g")
     width = polys.shape[1] if len(polys) else 3
-    buf.write(f"POLYGONS {len(polys)} {len(polys) * (width + 1)}\n")
+    out.write(f"POLYGONS {len(polys)} {len(polys) * (width + 1)}\n".encode())
     if len(polys):
-        np.savetxt(buf, np.column_stack([np.full(len(polys), width), polys]), fmt="%d")
+        block(np.column_stack([np.full(len(polys), width), polys]), "int", "%d")
     if cell_data:
-        buf.write(f"CELL_DATA {len(polys)}\n")
+        out.write(f"CELL_DATA {len(polys)}\n".encode())
         for name, v in cell_data.items():
             v = np.asarray(v)
             if v.ndim == 2 and v.shape[1] == 3:
-                buf.write(f"VECTORS {name} double\n")
-                np.savetxt(buf, v, fmt="%.9g")
+                out.write(f"VECTORS {name} double\n".encode())
+                block(v, "double", "%.17g")
             else:
                 kind = "int" if np.issubdtype(v.dtype, np.integer) else "double"
-                buf.write(f"SCALARS {name} {kind} 1\nLOOKUP_TABLE default\n")
-                np.savetxt(buf, v.reshape(-1, 1), fmt="%d" if kind == "int" else "%.9g")
-    with atomic_write(path) as f:
-        f.write(buf.getvalue())
+                out.write(f"SCALARS {name} {kind} 1\nLOOKUP_TABLE default\n".encode())
+                block(v.reshape(-1), kind, "%d" if kind == "int" else "%.17g")
+    with atomic_write(path, "wb") as f:
+        f.write(out.getvalue())

@@ -31,7 +31,7 @@ import polyell
 from polyell import io, metrics
 
 __all__ = ["GAP_TOLERANCE", "SURFACE_LAYER", "WALL_LAYER", "PackingFraction", "Run",
-           "bounding_box", "container_width", "coordination", "deposit", "deposit_region",
+           "aabbs", "bounding_box", "container_width", "coordination", "deposit", "deposit_region",
            "geometric_contacts",
            "interior_fraction", "measure_box", "packing_fraction", "relax", "rest", "settle"]
 
@@ -78,19 +78,24 @@ def container_width(semi_axes, aspect: float = 1.0) -> float:
     return float(max((volume / (BED_FRACTION * aspect)) ** (1.0 / 3.0), 3.0 * extent))
 
 
-def bounding_box(semi_axes, positions, orientations, clearance: float = 1e-3):
-    """(lo, hi) of the particles' exact AABBs, padded by clearance x the largest semi-axis."""
+def aabbs(semi_axes, positions, orientations):
+    """(lo, hi), each (n, 3): every particle's exact AABB from its centroid and orientation."""
     a = np.asarray(semi_axes, float).reshape(-1, 6)
     x = np.asarray(positions, float).reshape(len(a), 3)
     q = np.asarray(orientations, float).reshape(len(a), 4)
     rot = io.quat_to_matrix(q)
-    lo, hi = np.full(3, np.inf), np.full(3, -np.inf)
+    lo, hi = np.empty((len(a), 3)), np.empty((len(a), 3))
     for k, row in enumerate(a):
         s = polyell.PolyEllipsoid(row)
-        blo, bhi = (np.asarray(v, float) for v in s.aabb(x[k] - rot[k] @ np.asarray(s.centroid), q[k]))
-        lo, hi = np.minimum(lo, blo), np.maximum(hi, bhi)
-    pad = clearance * float(a.max())
-    return lo - pad, hi + pad
+        lo[k], hi[k] = s.aabb(x[k] - rot[k] @ np.asarray(s.centroid), q[k])
+    return lo, hi
+
+
+def bounding_box(semi_axes, positions, orientations, clearance: float = 1e-3):
+    """(lo, hi) of the particles' exact AABBs, padded by clearance x the largest semi-axis."""
+    lo, hi = aabbs(semi_axes, positions, orientations)
+    pad = clearance * float(np.max(semi_axes))
+    return lo.min(axis=0) - pad, hi.max(axis=0) + pad
 
 
 def deposit_region(semi_axes, positions, orientations, container):

@@ -82,6 +82,20 @@ pyb::dict contacts_dict(const DemScene& s) {
   return d;
 }
 
+pyb::dict material_dict(const Material& mat) {
+  pyb::dict d;
+  d["density"] = mat.density;
+  d["young"] = mat.young;
+  d["poisson"] = mat.poisson;
+  d["friction"] = mat.friction;
+  d["restitution"] = mat.restitution;
+  d["local_damping"] = mat.local_damping;
+  d["damping_ratio"] = mat.damping_ratio < 0.0 ? pyb::object(pyb::none()) : pyb::float_(mat.damping_ratio);
+  d["rolling_friction"] = mat.rolling_friction;
+  d["rolling_damping"] = mat.rolling_damping;
+  return d;
+}
+
 }  // namespace
 
 void bind_dem(pyb::module_& m) {
@@ -142,6 +156,31 @@ it, convex grains rocking or rolling on a floor or in a pit are damped only by s
       .def_property_readonly("shear_modulus", &Material::shear_modulus, "G, Pa")
       .def("rayleigh_time", &Material::rayleigh_time, pyb::arg("radius"),
            "Rayleigh wave time of a sphere of the radius, s")
+      .def("as_dict", &material_dict,
+           "the constructor's fields as plain values (damping_ratio None when derived from "
+           "restitution): what a summary records and Material(**d) takes back")
+      .def(
+          "replace",
+          [](const pyb::object& self, const pyb::kwargs& fields) {
+            pyb::dict d = material_dict(self.cast<const Material&>());
+            for (auto item : fields) {
+              if (!d.contains(item.first))
+                throw std::invalid_argument("Material: unknown field '" +
+                                            pyb::str(item.first).cast<std::string>() +
+                                            "' (known: density, young, poisson, friction, "
+                                            "restitution, local_damping, damping_ratio, "
+                                            "rolling_friction, rolling_damping)");
+              d[item.first] = item.second;
+            }
+            return self.get_type()(**d);
+          },
+          "a copy with the given fields changed (validated; ValueError naming a bad or unknown "
+          "field)")
+      .def("__eq__",
+           [](const Material& a, const pyb::object& b) {
+             return pyb::isinstance<Material>(b) &&
+                    material_dict(a).equal(material_dict(b.cast<const Material&>()));
+           })
       .def("__repr__", &Material::repr);
 
   pyb::class_<Container>(m, "Container", R"doc(

@@ -6,6 +6,7 @@ import os
 import numpy as np
 import pytest
 
+import polyell
 from polyell import io
 
 
@@ -125,10 +126,86 @@ def test_surface_mesh_is_closed_and_outward():
     assert 0.8 * shape.volume < vol < shape.volume
 
 
+def _read_legacy_vtk(path):
+    """A minimal reader of the legacy POLYDATA files we write (ASCII or BINARY): header
+    keywords -> arrays, so the test checks the bytes, not only the header."""
+    raw = open(path, "rb").read()
+    lines = raw.split(b"\n", 3)
+    binary = lines[2].strip() == b"BINARY"
+    pos = len(lines[0]) + len(lines[1]) + len(lines[2]) + 3
+    out, n_cells = {}, None
+
+    def line():
+        nonlocal pos
+        end = raw.index(b"\n", pos)
+        text = raw[pos:end].decode()
+        pos = end + 1
+        return text.split()
+
+    def values(count, kind):
+        nonlocal pos
+        if binary:
+            dt = np.dtype(">f8" if kind == "double" else ">i4")
+            v = np.frombuffer(raw, dt, count, pos)
+            pos += count * dt.itemsize
+            assert raw[pos:pos + 1] == b"\n"
+            pos += 1
+            return v.astype(float if kind == "double" else np.int64)
+        got = []
+        while len(got) < count:
+            got += line()
+        return np.array(got, dtype=float if kind == "double" else np.int64)
+
+    while pos < len(raw):
+        words = line()
+        if not words:
+            continue
+        key = words[0]
+        if key == "DATASET":
+            continue
+        if key == "POINTS":
+            out["POINTS"] = values(3 * int(words[1]), "double").reshape(-1, 3)
+        elif key == "POLYGONS":
+            n_cells = int(words[1])
+            out["POLYGONS"] = values(int(words[2]), "int")
+        elif key == "CELL_DATA":
+            n_cells = int(words[1])
+        elif key == "SCALARS":
+            line()  # LOOKUP_TABLE
+            out[words[1]] = values(n_cells, words[2])
+        elif key == "VECTORS":
+            out[words[1]] = values(3 * n_cells, words[2]).reshape(-1, 3)
+        else:
+            raise AssertionError(f"unexpected line {words}")
+    return out
+
+
 def test_vtk_writer(tmp_path):
     a, x, q, _, _ = _packing(n=3)
-    io.write_vtk_particles(tmp_path / "p.vtk", a, x, q, cell_data={"speed": np.ones(3)})
-    text = (tmp_path / "p.vtk").read_text()
-    assert text.startswith("# vtk DataFile Version 3.0") and "SCALARS speed double" in text
+    speed = np.array([0.5, 1.5, 2.5])
+    for binary in (True, False):
+        f = tmp_path / f"p{binary}.vtk"
+        io.write_vtk_particles(f, a, x, q, cell_data={"speed": speed}, binary=binary)
+        head = f.read_bytes()[:200]
+        assert head.startswith(b"# vtk DataFile Version 3.0\n")
+        assert (b"\nBINARY\n" in head) == binary
+    b, t = _read_legacy_vtk(tmp_path / "pTrue.vtk"), _read_legacy_vtk(tmp_path / "pFalse.vtk")
+    assert np.array_equal(b["POLYGONS"], t["POLYGONS"]) and np.array_equal(b["id"], t["id"])
+    assert np.array_equal(b["POINTS"], t["POINTS"])  # %.17g round-trips float64
+    # Each particle's vertices: its support points, placed at its centroid and orientation.
+    rot = io.quat_to_matrix(q)
+    v = len(b["POINTS"]) // 3
+    for k in range(3):
+        shape = polyell.PolyEllipsoid(a[k])
+        local, tris = io.surface_mesh(shape)
+        expect = (local - np.asarray(shape.centroid)) @ rot[k].T + x[k]
+        assert np.allclose(b["POINTS"][k * v:(k + 1) * v], expect, rtol=0, atol=1e-12)
+    cells = b["POLYGONS"].reshape(-1, 4)
+    assert np.all(cells[:, 0] == 3) and len(cells) == 3 * len(tris)
+    assert np.array_equal(b["id"], np.repeat(np.arange(3), len(tris)))
+    assert np.array_equal(b["speed"], np.repeat(speed, len(tris)))
     io.write_vtk_box(tmp_path / "box.vtk", [0, 0, 0], [1, 2, 3])
-    assert "POLYGONS 5 25" in (tmp_path / "box.vtk").read_text()
+    box = _read_legacy_vtk(tmp_path / "box.vtk")
+    assert len(box["POLYGONS"]) == 25 and box["POINTS"].max(axis=0).tolist() == [1, 2, 3]
+
+

@@ -1,5 +1,5 @@
 # SPDX-License-Identifier: MIT
-"""The engines' option value classes (McOptions, SceneOptions, RestCriterion): defaults from the
+"""The engines' option value classes (McOptions, SceneOptions, RestCriterion, Material): defaults from the
 C++ structs, keyword overrides, validation naming the field, enums; the scripts' parameter
 tables built on them."""
 import os
@@ -40,6 +40,19 @@ def test_unknown_field_is_named(cls):
 def test_bad_values_are_named(cls, field, value):
     with pytest.raises(ValueError, match=field):
         cls(**{field: value})
+
+
+def test_material_is_a_value_class():
+    m = pe.Material()
+    d = m.as_dict()
+    assert pe.Material(**d) == m and d["damping_ratio"] is None and d["young"] == 5e9
+    soft = m.replace(young=1e8, damping_ratio=0.1)
+    assert soft.young == 1e8 and soft.damping_ratio == 0.1 and soft.friction == m.friction
+    assert soft != m and m.young == 5e9  # a copy: the original is unchanged
+    with pytest.raises(ValueError, match="'yung'"):
+        m.replace(yung=1e8)
+    with pytest.raises(ValueError, match="young"):
+        m.replace(young=-1.0)
 
 
 def test_enums_take_their_names_or_members():

@@ -18,7 +18,7 @@ import numpy as np
 
 from polyell.yade_bridge import frames
 
-__all__ = ["body", "centroid_pose", "make_material", "shape_pose"]
+__all__ = ["bodies", "body", "centroid_pose", "centroid_poses", "make_material", "shape_pose"]
 
 
 
@@ -54,19 +54,41 @@ def body(semi_axes, center, orientation=(1.0, 0.0, 0.0, 0.0), material=None, fix
     Mass = density x volume, State.inertia = density x principal moments, State.ori = the
     principal frame -> world, aspherical unless a sphere. fixed: all six DOFs blocked. ValueError
     names a bad value."""
-    from yade import utils  # noqa: PLC0415
-    from yade.minieigenHP import Vector6  # noqa: PLC0415
-
-    from polyell.yade_bridge.plugin import require_plugin  # noqa: PLC0415
-
-    wrapper = require_plugin()
     a = _finite("semi_axes", semi_axes, (6,))
     c = _finite("center", center, (3,))
     q = _finite("orientation", orientation, (4,))
     nq = float(np.linalg.norm(q))
     if not nq > 1e-12:
         raise ValueError(f"orientation must be a non-zero quaternion (w, x, y, z), got {orientation!r}")
-    shape = wrapper.PolyEllipsoid(semiAxes=Vector6(*map(float, a)))  # ValueError names a bad axis
+    return _new_body(a.tolist(), c.tolist(), (q / nq).tolist(), material, fixed, color)
+
+
+def bodies(semi_axes, centers, orientations, material=None):
+    """body() of each row (semi_axes (n, 6), centers = centroids (n, 3), orientations (n, 4)),
+    the arrays checked once: a list of YADE Bodies for O.bodies.append."""
+    a = np.asarray(semi_axes, float).reshape(-1, 6)
+    n = len(a)
+    c = _finite("centers", centers, (n, 3))
+    q = _finite("orientations", orientations, (n, 4))
+    if not np.all(np.isfinite(a)):
+        raise ValueError(f"semi_axes must be finite, got row {int(np.argmin(np.isfinite(a).all(axis=1)))}")
+    nq = np.array([np.linalg.norm(r) for r in q])  # as body() does, to the last bit
+    if not np.all(nq > 1e-12):
+        k = int(np.argmin(nq > 1e-12))
+        raise ValueError(f"orientation {k} must be a non-zero quaternion (w, x, y, z), got {q[k].tolist()}")
+    q = q / nq[:, None]
+    return [_new_body(ak, ck, qk, material) for ak, ck, qk in zip(a.tolist(), c.tolist(), q.tolist())]
+
+
+def _new_body(a, c, q, material, fixed=False, color=None):
+    """A PolyEllipsoid Body of checked plain-float semi-axes a, centroid c, unit q_shape q."""
+    from yade import utils  # noqa: PLC0415
+    from yade.minieigenHP import Vector6  # noqa: PLC0415
+
+    from polyell.yade_bridge.plugin import require_plugin  # noqa: PLC0415
+
+    wrapper = require_plugin()
+    shape = wrapper.PolyEllipsoid(semiAxes=Vector6(*a))  # ValueError names a bad axis
     if color is not None:
         shape.color = frames.to_vector3(color)
     b = wrapper.Body()
@@ -74,19 +96,27 @@ def body(semi_axes, center, orientation=(1.0, 0.0, 0.0, 0.0), material=None, fix
     utils._commonBodySetup(b, shape.volume, shape.principalInertia,
                            -1 if material is None else material, pos=frames.to_vector3(c),
                            fixed=fixed)
-    b.aspherical = bool(np.ptp(a) > 0)  # a sphere's rotation needs no aspherical integrator
+    b.aspherical = max(a) > min(a)  # a sphere's rotation needs no aspherical integrator
     q_p = frames.from_quaternions([shape.principalOri])[0]  # principal -> shape
-    b.state.ori = b.state.refOri = frames.to_quaternion(frames.quat_mul(q / nq, q_p))
+    b.state.ori = b.state.refOri = frames.to_quaternion(frames.quat_mul(q, q_p))
     return b
 
 
 def centroid_pose(b):
     """(centroid (3,), q_shape (4,): shape frame -> world) of a PolyEllipsoid body: a
     packing.csv row's pose."""
-    ori = frames.from_quaternions([b.state.ori])[0]
-    q_p = frames.from_quaternions([b.shape.principalOri])[0]
+    x, q = centroid_poses([b])
+    return x[0], q[0]
+
+
+def centroid_poses(bodies):
+    """(centroids (n, 3), q_shape (n, 4)) of PolyEllipsoid bodies: packing.csv's poses, in one
+    array operation (State.ori is the principal frame -> world)."""
+    bodies = list(bodies)
+    ori = frames.from_quaternions([b.state.ori for b in bodies])
+    q_p = frames.from_quaternions([b.shape.principalOri for b in bodies])
     q = frames.quat_mul(ori, frames.quat_conj(q_p))
-    return frames.from_vectors([b.state.pos])[0], q / np.linalg.norm(q)
+    return frames.from_vectors([b.state.pos for b in bodies]), q / np.linalg.norm(q, axis=-1, keepdims=True)
 
 
 def shape_pose(b):

@@ -10,7 +10,7 @@ Output folder DIR:
                      parameters, ...
     particles.vtk    surface meshes of the final state (legacy VTK, ParaView)
     container.vtk    the walls (when there are walls)
-    history.csv      yade.plot data: energies (DEM) or overlap (MC) per plotted iteration
+    history.csv      the monitor's rows: energies (DEM) or overlap (MC) per iteration
     scene.yade.gz    O.save() of the final YADE scene
     checkpoint/      packing.csv + state.json, refreshed every --checkpoint-every steps
     vtk/             particles_<step>.vtk every --vtk-every steps (a ParaView time series)
@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import contextlib
 import hashlib
+import math
 import os
 import signal
 import sys
@@ -95,9 +96,9 @@ def save_state(path) -> None:
 
 def write_outputs(out, *, semi_axes, positions, orientations, velocities=None,
                   angular_velocities=None, contacts=None, summary: dict, container=None,
-                  vtk: bool = True, yade_state: bool = True) -> list[str]:
+                  vtk: bool = True, yade_state: bool = True, history=None) -> list[str]:
     """Write the output folder; returns the file names written. The summary goes last, so its
-    presence means the rest is complete."""
+    presence means the rest is complete. history: the run's monitor rows (history.csv)."""
     os.makedirs(out, exist_ok=True)
     written = []
     io.write_packing(os.path.join(out, "packing.csv"), semi_axes, positions, orientations,
@@ -115,7 +116,8 @@ def write_outputs(out, *, semi_axes, positions, orientations, velocities=None,
         if container is not None:
             io.write_vtk_box(os.path.join(out, "container.vtk"), container[0], container[1])
             written.append("container.vtk")
-    if write_history(os.path.join(out, "history.csv")):
+    if history:
+        write_history(os.path.join(out, "history.csv"), history)
         written.append("history.csv")
     if yade_state:
         save_state(os.path.join(out, "scene.yade.gz"))
@@ -126,21 +128,14 @@ def write_outputs(out, *, semi_axes, positions, orientations, velocities=None,
     return summary["files"]
 
 
-def write_history(path) -> bool:
-    """yade.plot's data (the energy / overlap history shown while running) as CSV."""
-    from yade import plot  # noqa: PLC0415
-
-    data = {k: list(v) for k, v in plot.data.items()}
-    if not data:
-        return False
-    names = sorted(data)
-    rows = max(len(v) for v in data.values())
+def write_history(path, rows) -> None:
+    """A run's monitor rows (dicts: energies or overlap per iteration) as CSV, the columns the
+    union of their keys (nan where a row lacks one)."""
+    names = sorted({k for r in rows for k in r})
     with io.atomic_write(path) as f:
         f.write(",".join(names) + "\n")
-        for r in range(rows):
-            f.write(",".join(repr(float(data[k][r])) if r < len(data[k]) else "nan"
-                             for k in names) + "\n")
-    return True
+        for r in rows:
+            f.write(",".join(repr(float(r.get(k, math.nan))) for k in names) + "\n")
 
 
 def write_checkpoint(out, *, semi_axes, positions, orientations, velocities=None,
@@ -247,17 +242,17 @@ def load_checkpoint(folder, method: str):
 
 
 def check_container(semi_axes, positions, orientations, lo, hi, what: str) -> None:
-    """ValueError naming the first particle whose exact AABB leaves the box [lo, hi]."""
-    from polyell import PolyEllipsoid  # noqa: PLC0415
+    """ValueError naming the first particle whose exact AABB leaves the box [lo, hi] (the top
+    is open)."""
+    from polyell.runs import aabbs  # noqa: PLC0415
 
-    rot = io.quat_to_matrix(orientations)
-    for k, a in enumerate(np.asarray(semi_axes, float)):
-        s = PolyEllipsoid(a)
-        origin = positions[k] - rot[k] @ np.asarray(s.centroid)
-        blo, bhi = (np.asarray(v) for v in s.aabb(origin, orientations[k]))
-        if np.any(blo < np.asarray(lo) - 1e-9) or np.any(bhi[:2] > np.asarray(hi)[:2] + 1e-9):
-            raise ValueError(f"{what}: particle {k} (centroid {positions[k].tolist()}) extends "
-                             f"outside the container [{list(lo)}, {list(hi)}]")
+    blo, bhi = aabbs(semi_axes, positions, orientations)
+    lo, hi = np.asarray(lo, float), np.asarray(hi, float)
+    out = np.any(blo < lo - 1e-9, axis=1) | np.any(bhi[:, :2] > hi[:2] + 1e-9, axis=1)
+    if np.any(out):
+        k = int(np.argmax(out))
+        raise ValueError(f"{what}: particle {k} (centroid {np.asarray(positions)[k].tolist()}) "
+                         f"extends outside the container [{lo.tolist()}, {hi.tolist()}]")
 
 
 def check_overlaps(semi_axes, positions, orientations, max_relative_depth: float, what: str) -> float:

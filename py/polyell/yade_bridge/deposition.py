@@ -19,14 +19,16 @@ import time
 import numpy as np
 
 from polyell.yade_bridge import frames
+from polyell.yade_bridge.plugin import History, plots
 
 __all__ = ["Deposit", "dem", "deposition", "settle"]
 
 
 class Deposit:
     """A PolyEllipsoidDeposition scene: the engine, its bodies (in particle order), the walls
-    and container, and what the scripts read of it. Progress lines (unless quiet) and yade.plot
-    data come from a PyRunner labelled "monitor" (dropped before O.save)."""
+    and container, and what the scripts read of it. Progress lines (unless quiet) and the history
+    (.history.rows, also yade.plot data) come from a PyRunner labelled "monitor" (dropped
+    before O.save)."""
 
     def __init__(self, engine, body_ids, wall_ids, semi_axes, container, quiet: bool,
                  progress_seconds: float):
@@ -37,6 +39,7 @@ class Deposit:
         self.container = tuple(np.asarray(c, float) for c in container)
         self.quiet, self.progress_seconds = quiet, progress_seconds
         self._t0 = self._last = None
+        self.history = History({"t": ("kinetic", "potential"), "t ": ("unbalanced",)})
 
     @property
     def steps(self) -> int:
@@ -44,14 +47,12 @@ class Deposit:
 
     def state(self):
         """(centroids, q_shape, velocities, angular velocities) of the bodies now."""
-        from polyell.yade_bridge.bodies import centroid_pose  # noqa: PLC0415
+        from polyell.yade_bridge.bodies import centroid_poses  # noqa: PLC0415
         from yade import wrapper  # noqa: PLC0415
 
         O = wrapper.Omega()
         bodies = [O.bodies[int(i)] for i in self.body_ids]
-        poses = [centroid_pose(b) for b in bodies]
-        return (np.array([p[0] for p in poses]).reshape(-1, 3), np.array([p[1] for p in poses]).reshape(-1, 4),
-                frames.from_vectors(b.state.vel for b in bodies),
+        return (*centroid_poses(bodies), frames.from_vectors(b.state.vel for b in bodies),
                 frames.from_vectors(b.state.angVel for b in bodies))
 
     def contacts(self) -> dict:
@@ -66,14 +67,15 @@ class Deposit:
                 "force": frames.from_vectors(c["force"]).reshape(k, 3)}
 
     def monitor(self) -> None:
-        """PyRunner body: yade.plot data (energies, unbalanced force, speed) and progress."""
-        from yade import plot, wrapper  # noqa: PLC0415
+        """PyRunner body: a history row (energies, unbalanced force, speed; also yade.plot data
+        when wanted, see plugin.plots) and progress."""
+        from yade import wrapper  # noqa: PLC0415
 
         O = wrapper.Omega()
         e = self.engine
         energy = {k: float(v) for k, v in dict(e.energy()).items()}
-        plot.addData(i=O.iter, t=O.time, steps=self.steps, unbalanced=float(e.unbalanced),
-                     max_speed=float(e.speed), **energy)
+        self.history.add(i=O.iter, t=O.time, steps=self.steps, unbalanced=float(e.unbalanced),
+                         max_speed=float(e.speed), **energy)
         now = time.perf_counter()
         if self._t0 is None:
             self._t0 = self._last = now
@@ -107,8 +109,9 @@ class Deposit:
 
 
 def dem(semi_axes, positions, orientations, *, container, velocities=None,
-        angular_velocities=None, state: bytes | None = None, density: float | None = None,
-        young: float | None = None, poisson: float | None = None, friction: float | None = None,
+        angular_velocities=None, state: bytes | None = None, material=None,
+        density: float | None = None, young: float | None = None, poisson: float | None = None,
+        friction: float | None = None,
         restitution: float | None = None, local_damping: float | None = None,
         rolling_friction: float | None = None, rolling_damping: float | None = None,
         gravity=None, substeps: int = 200, max_speed: float | None = None,
@@ -120,48 +123,63 @@ def dem(semi_axes, positions, orientations, *, container, velocities=None,
     world) in the open-top box container = (lo, hi) of Wall bodies (floor, x-, x+, y-, y+:
     wall k of the contacts), and O.engines = [PolyEllipsoidDeposition, monitor]. state: a
     saveState() / DemScene.save_state() snapshot (a checkpoint's state-*.bin) of these bodies:
-    the deposit continues bitwise (ValueError if it does not fit). Units SI; None: polyell's
-    default (polyell.Material, the engine's attributes)."""
+    the deposit continues bitwise (ValueError if it does not fit). material: a polyell.Material
+    (default Material()), whose fields density ... rolling_damping override where not None.
+    Units SI; other options None: the engine's attribute defaults (SceneOptions,
+    RestCriterion)."""
     from yade import wrapper  # noqa: PLC0415
 
-    from polyell.yade_bridge.bodies import body  # noqa: PLC0415
+    from polyell.yade_bridge.bodies import bodies  # noqa: PLC0415
     from polyell.yade_bridge.plugin import require_plugin  # noqa: PLC0415
 
     w = require_plugin()
     O = wrapper.Omega()
-    mat = _material(density, young, poisson, friction)
+    m = resolved_material(material, density=density, young=young, poisson=poisson,
+                          friction=friction, restitution=restitution, local_damping=local_damping,
+                          rolling_friction=rolling_friction, rolling_damping=rolling_damping)
+    mat = _frict_mat(m)
     a = np.asarray(semi_axes, float).reshape(-1, 6)
     x = np.asarray(positions, float).reshape(len(a), 3)
     q = np.asarray(orientations, float).reshape(len(a), 4)
-    ids = O.bodies.append([body(a[k], x[k], q[k], material=mat) for k in range(len(a))])
+    ids = O.bodies.append(bodies(a, x, q, material=mat))
     if velocities is not None:
         for k, i in enumerate(ids):
             O.bodies[i].state.vel = frames.to_vector3(velocities[k])
             O.bodies[i].state.angVel = frames.to_vector3(angular_velocities[k])
-    return _deposit(w, ids, a, container, mat, state, restitution, local_damping, rolling_friction,
-                    rolling_damping, gravity, substeps, max_speed, unbalanced_force,
-                    moving_fraction, threads, dt_safety, verlet_margin, quiet, progress_seconds)
+    return _deposit(w, ids, a, container, m, mat, state, gravity, substeps, max_speed,
+                    unbalanced_force, moving_fraction, threads, dt_safety, verlet_margin, quiet,
+                    progress_seconds)
 
 
-def _material(density, young, poisson, friction):
-    """A FrictMat of the given constants, polyell.Material's where None."""
+MATERIAL_FIELDS = ("density", "young", "poisson", "friction", "restitution", "local_damping",
+                   "rolling_friction", "rolling_damping")
+
+
+def resolved_material(material=None, **fields):
+    """polyell.Material ``material`` (default Material()) with the fields that are not None
+    replaced (ValueError naming a bad one)."""
     import polyell  # noqa: PLC0415
 
+    m = polyell.Material() if material is None else material
+    if not isinstance(m, polyell.Material):
+        raise ValueError(f"material must be a polyell.Material, got {type(m).__name__}")
+    return m.replace(**{k: v for k, v in fields.items() if v is not None})
+
+
+def _frict_mat(m):
+    """The YADE FrictMat of polyell.Material m (elastic constants, friction, density)."""
     from polyell.yade_bridge.bodies import make_material  # noqa: PLC0415
 
-    m = polyell.Material()
-    return make_material(density=m.density if density is None else density,
-                         young=m.young if young is None else young,
-                         poisson=m.poisson if poisson is None else poisson,
-                         friction=m.friction if friction is None else friction, label="polyell")
+    return make_material(density=m.density, young=m.young, poisson=m.poisson,
+                         friction=m.friction, label="polyell")
 
 
-def _deposit(w, ids, a, container, mat, state, restitution, local_damping, rolling_friction,
-             rolling_damping, gravity, substeps, max_speed, unbalanced_force, moving_fraction,
-             threads, dt_safety, verlet_margin, quiet, progress_seconds) -> Deposit:
+def _deposit(w, ids, a, container, m, mat, state, gravity, substeps, max_speed,
+             unbalanced_force, moving_fraction, threads, dt_safety, verlet_margin, quiet,
+             progress_seconds) -> Deposit:
     """Wall bodies of the open-top box container = (lo, hi) (floor, x-, x+, y-, y+: wall k of
     the contacts) and O.engines = [PolyEllipsoidDeposition, monitor] on the bodies ids."""
-    from yade import plot, utils, wrapper  # noqa: PLC0415
+    from yade import utils, wrapper  # noqa: PLC0415
 
     O = wrapper.Omega()
     lo, hi = (np.asarray(v, float) for v in container)
@@ -173,8 +191,8 @@ def _deposit(w, ids, a, container, mat, state, restitution, local_damping, rolli
     wall_ids = list(O.bodies.append(walls))
     for i in wall_ids:
         O.bodies[i].shape.wire = True
-    attrs = {"restitution": restitution, "localDamping": local_damping,
-             "rollingFriction": rolling_friction, "rollingDamping": rolling_damping,
+    attrs = {"restitution": m.restitution, "localDamping": m.local_damping,
+             "rollingFriction": m.rolling_friction, "rollingDamping": m.rolling_damping,
              "maxSpeed": max_speed, "unbalancedForce": unbalanced_force,
              "movingFraction": moving_fraction, "threads": threads,
              "dtSafety": dt_safety, "verletMargin": verlet_margin}
@@ -189,13 +207,12 @@ def _deposit(w, ids, a, container, mat, state, restitution, local_damping, rolli
     current = d
     if state is not None:
         engine.loadState(bytes(state))
-    if not plot.plots:
-        plot.plots = {"t": ("kinetic", "potential"), "t ": ("unbalanced",)}
+    plots(d.history.layout)
     return d
 
 
 def deposition(semi_axes, seed: int = 0, *, container_width: float | None = None,
-               **options) -> Deposit:
+               material=None, **options) -> Deposit:
     """polyell.deposition_scene's column start (particles at rest over an open-top square box of
     side container_width, m; default polyell.runs.container_width) as a Deposit.
     options: as for dem()."""
@@ -204,26 +221,23 @@ def deposition(semi_axes, seed: int = 0, *, container_width: float | None = None
 
     a = np.asarray(semi_axes, float)
     width = runs.container_width(a) if container_width is None else float(container_width)
-    mat = polyell.Material(**{k: options[k] for k in ("density", "young", "poisson", "friction",
-                                                       "restitution") if options.get(k) is not None})
-    scene = polyell.deposition_scene(a, mat, width, int(seed))
+    m = resolved_material(material, **{k: options.pop(k) for k in MATERIAL_FIELDS if k in options})
+    scene = polyell.deposition_scene(a, m, width, int(seed))
     c = scene.container
-    return dem(a, scene.positions, scene.orientations, container=(c.lo, c.hi), **options)
+    return dem(a, scene.positions, scene.orientations, container=(c.lo, c.hi), material=m,
+               **options)
 
 
-def settle(container=None, clearance: float = 1e-3, *, density: float | None = None,
-           young: float | None = None, poisson: float | None = None,
-           friction: float | None = None, **options) -> Deposit:
+def settle(container=None, clearance: float = 1e-3, *, material=None, **options) -> Deposit:
     """polyell's DEM on the dynamic PolyEllipsoid bodies already in O.bodies (a relaxed Monte
     Carlo packing, say), the same bodies: the scene stops being periodic, they get the FrictMat
-    of the material constants (polyell.Material's where None; mass and inertia follow the
-    density), Wall bodies make the open-top box container = (lo, hi) (default: the particles'
+    of material (as for dem(); mass and inertia follow its density), Wall bodies make the open-top box container = (lo, hi) (default: the particles'
     polyell.runs.bounding_box, padded by clearance x the largest semi-axis), and O.engines =
     [PolyEllipsoidDeposition, monitor]. options: as for dem()."""
     from yade import wrapper  # noqa: PLC0415
 
     from polyell import runs  # noqa: PLC0415
-    from polyell.yade_bridge.bodies import centroid_pose  # noqa: PLC0415
+    from polyell.yade_bridge.bodies import centroid_poses  # noqa: PLC0415
     from polyell.yade_bridge.plugin import require_plugin  # noqa: PLC0415
 
     w = require_plugin()
@@ -232,7 +246,8 @@ def settle(container=None, clearance: float = 1e-3, *, density: float | None = N
     if not ids:
         raise ValueError("settle(): O.bodies has no dynamic PolyEllipsoid body")
     a = np.array([list(O.bodies[i].shape.semiAxes) for i in ids])
-    mat = _material(density, young, poisson, friction)
+    m = resolved_material(material, **{k: options.pop(k) for k in MATERIAL_FIELDS if k in options})
+    mat = _frict_mat(m)
     for i in ids:
         b = O.bodies[i]
         b.material = mat
@@ -240,18 +255,17 @@ def settle(container=None, clearance: float = 1e-3, *, density: float | None = N
         b.state.inertia = b.shape.principalInertia * mat.density
         b.state.vel = b.state.angVel = b.state.angMom = frames.to_vector3((0.0, 0.0, 0.0))
     if container is None:
-        poses = [centroid_pose(O.bodies[i]) for i in ids]
-        container = runs.bounding_box(a, [p[0] for p in poses], [p[1] for p in poses], clearance)
+        container = runs.bounding_box(a, *centroid_poses(O.bodies[i] for i in ids), clearance)
     O.periodic = False
     # dem()'s options and defaults, less what settle() sets itself (one list, in dem()'s signature)
     own = ("semi_axes", "positions", "orientations", "container", "velocities",
-           "angular_velocities", "density", "young", "poisson", "friction")
+           "angular_velocities", "material", *MATERIAL_FIELDS)
     defaults = {k: p.default for k, p in inspect.signature(dem).parameters.items() if k not in own}
     bad = sorted(set(options) - set(defaults))
     if bad:
         raise ValueError(f"settle(): unknown option(s) {bad}")
     defaults.update(options)
-    return _deposit(w, ids, a, container, mat, **defaults)
+    return _deposit(w, ids, a, container, m, mat, **defaults)
 
 
 current: Deposit | None = None

@@ -184,7 +184,7 @@ def _box_walls(lo, hi, material):
                       material=material) for cc, e in specs]
 
 
-def deposition(semi_axes, positions, orientations, *, container, density=None, young=None,
+def deposition(semi_axes, positions, orientations, *, container, material=None, density=None, young=None,
                poisson=None, friction=None, restitution=None, local_damping=None,
                gravity=None, dt_safety=None, representation="polyell", law="polyell",
                rolling_friction=None, rolling_damping=None, grid_cells=None, surface_nodes=None,
@@ -197,26 +197,27 @@ def deposition(semi_axes, positions, orientations, *, container, density=None, y
     critical step (polyell.yade.time_step(); default polyell's DemScene value). local_damping:
     NewtonIntegrator damping (default 0; 0.3 for level sets, whose law has no dashpot).
     grid_cells (level sets): grid cells across the smallest semi-axis (default 4);
-    surface_nodes: LevelSet.nSurfNodes (default 102). Material constants, gravity and the
-    rest rule (max_speed, unbalanced_force, moving_fraction) default to polyell's
-    (polyell.Material, SceneOptions, RestCriterion).
+    surface_nodes: LevelSet.nSurfNodes (default 102). material: a polyell.Material (default
+    Material()), its fields overridden by the keywords that are not None; gravity and the rest
+    rule (max_speed, unbalanced_force, moving_fraction) default to polyell's (SceneOptions,
+    RestCriterion).
     """
     global _current
     from polyell import PolyEllipsoid  # noqa: PLC0415
     from yade import utils, wrapper  # noqa: PLC0415
 
     from polyell.yade_bridge.bodies import body, make_material  # noqa: PLC0415
+    from polyell.yade_bridge.deposition import resolved_material  # noqa: PLC0415
     from polyell.yade_bridge.plugin import engines, time_step  # noqa: PLC0415
 
     import polyell  # noqa: PLC0415
 
-    m, rc = polyell.Material(), polyell.RestCriterion()
-    density = m.density if density is None else density
-    young = m.young if young is None else young
-    poisson = m.poisson if poisson is None else poisson
-    friction = m.friction if friction is None else friction
-    restitution = m.restitution if restitution is None else restitution
-    rolling_friction = m.rolling_friction if rolling_friction is None else rolling_friction
+    m = resolved_material(material, density=density, young=young, poisson=poisson,
+                          friction=friction, restitution=restitution,
+                          rolling_friction=rolling_friction, rolling_damping=rolling_damping)
+    density, young, poisson, friction = m.density, m.young, m.poisson, m.friction
+    restitution, rolling_friction, rolling_damping = m.restitution, m.rolling_friction, m.rolling_damping
+    rc = polyell.RestCriterion()
     gravity = polyell.SceneOptions().gravity if gravity is None else gravity
     unbalanced_force = rc.unbalanced_force if unbalanced_force is None else unbalanced_force
     moving_fraction = rc.moving_fraction if moving_fraction is None else moving_fraction
@@ -254,7 +255,7 @@ def deposition(semi_axes, positions, orientations, *, container, density=None, y
         st.pos = st.refPos = frames.to_vector3(x[k])
         st.ori = st.refOri = frames.to_quaternion(ori_b[k] / np.linalg.norm(ori_b[k]))
     lo, hi = (np.asarray(v, float) for v in container)
-    damping = (0.3 if representation == "level-set" else 0.0) if local_damping is None else local_damping
+    damping = (0.3 if representation == "level-set" else m.local_damping) if local_damping is None else local_damping
     g = tuple(float(v) for v in gravity)
     if representation == "level-set":
         wall_ids = list(O.bodies.append(_box_walls(lo, hi, mat)))  # LevelSet has no Wall functor

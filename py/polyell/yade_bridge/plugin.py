@@ -13,7 +13,7 @@ import math
 
 import numpy as np
 
-__all__ = ["engines", "require_plugin", "time_step"]
+__all__ = ["History", "engines", "plots", "require_plugin", "time_step"]
 
 LAWS = ("polyell", "yade")
 
@@ -29,6 +29,41 @@ def require_plugin():
             "polyell (cmake --build build && cmake --install build); if yade printed a "
             "'polyell: YADE plugin not loaded' line at start, it says why")
     return wrapper
+
+
+def plots(layout: dict | None = None):
+    """yade.plot when it is wanted, else None: with a display (the GUI's plot windows) or when
+    the script or user has imported it already. Headless (yade -n) it is not imported: it
+    pulls in matplotlib's pyplot, half a second that a 300-particle relaxation does not take.
+    layout: yade.plot.plots to set if none is set yet."""
+    import sys  # noqa: PLC0415
+
+    from yade import runtime  # noqa: PLC0415
+
+    opts = getattr(runtime, "opts", None)
+    headless = bool(getattr(opts, "nogui", True)) or not getattr(runtime, "hasDisplay", False)
+    if headless and "yade.plot" not in sys.modules:
+        return None
+    from yade import plot  # noqa: PLC0415
+
+    if layout and not plot.plots:
+        plot.plots = dict(layout)
+    return plot
+
+
+class History:
+    """A run's monitor rows (its history.csv), each also given to yade.plot.addData when
+    yade.plot is wanted (plots(layout))."""
+
+    def __init__(self, layout: dict):
+        self.layout = layout
+        self.rows: list[dict] = []
+
+    def add(self, **row) -> None:
+        self.rows.append(row)
+        plot = plots(self.layout)
+        if plot is not None:
+            plot.addData(**row)
 
 
 def _smallest_radius():

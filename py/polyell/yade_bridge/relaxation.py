@@ -21,6 +21,7 @@ import time
 import numpy as np
 
 from polyell.yade_bridge import frames
+from polyell.yade_bridge.plugin import History, plots
 
 __all__ = ["OPTIONS", "Relaxation", "monte_carlo"]
 
@@ -34,8 +35,8 @@ OPTIONS = {"tolerance": "tolerance", "growth": "growth", "growth_rate": "growthR
 
 class Relaxation:
     """A PolyEllipsoidMC scene: the engine, its bodies (in particle order) and what the scripts
-    read of it. Progress lines (unless quiet) and yade.plot data come from a PyRunner labelled
-    "monitor" (dropped before O.save)."""
+    read of it. Progress lines (unless quiet) and the history (.history.rows, also yade.plot data)
+    come from a PyRunner labelled "monitor" (dropped before O.save)."""
 
     def __init__(self, engine, body_ids, semi_axes, periodic: bool, box, quiet: bool,
                  progress_seconds: float):
@@ -46,6 +47,7 @@ class Relaxation:
         self._box = (np.asarray(box[0], float), np.asarray(box[1], float))
         self.quiet, self.progress_seconds = quiet, progress_seconds
         self._t0 = self._last = None
+        self.history = History({"steps": ("overlap",), "steps ": ("packing_fraction",)})
 
     @property
     def steps(self) -> int:
@@ -64,13 +66,11 @@ class Relaxation:
 
     def state(self):
         """(centroids (n, 3), q_shape (n, 4)) of the bodies now."""
-        from polyell.yade_bridge.bodies import centroid_pose  # noqa: PLC0415
+        from polyell.yade_bridge.bodies import centroid_poses  # noqa: PLC0415
         from yade import wrapper  # noqa: PLC0415
 
         O = wrapper.Omega()
-        poses = [centroid_pose(O.bodies[int(i)]) for i in self.body_ids]
-        return (np.array([p[0] for p in poses]).reshape(-1, 3),
-                np.array([p[1] for p in poses]).reshape(-1, 4))
+        return centroid_poses(O.bodies[int(i)] for i in self.body_ids)
 
     def contacts(self) -> dict:
         """MonteCarloPacking.contacts() of the bodies' poses now: the pairs within polyell.runs'
@@ -86,14 +86,16 @@ class Relaxation:
         return {k: np.asarray(v) for k, v in dict(mc.contacts(gap_tolerance=gap)).items()}
 
     def monitor(self) -> None:
-        """PyRunner body: yade.plot data and, every progress_seconds, a progress line."""
-        from yade import plot, wrapper  # noqa: PLC0415
+        """PyRunner body: a history row (also yade.plot data when wanted, see plugin.plots)
+        and, every progress_seconds, a progress line."""
+        from yade import wrapper  # noqa: PLC0415
 
         O = wrapper.Omega()
         e = self.engine
         eps = float(e.meanOverlap)
-        plot.addData(i=O.iter, t=O.time, steps=self.steps, overlap=eps if math.isfinite(eps) else 0.0,
-                     packing_fraction=float(e.packingFraction))
+        self.history.add(i=O.iter, t=O.time, steps=self.steps,
+                         overlap=eps if math.isfinite(eps) else 0.0,
+                         packing_fraction=float(e.packingFraction))
         now = time.perf_counter()
         if self._t0 is None:
             self._t0 = self._last = now
@@ -139,7 +141,7 @@ def monte_carlo(semi_axes, seed: int = 0, *, positions=None, orientations=None, 
     import polyell  # noqa: PLC0415
     from yade import wrapper  # noqa: PLC0415
 
-    from polyell.yade_bridge.bodies import body, make_material  # noqa: PLC0415
+    from polyell.yade_bridge.bodies import bodies, make_material  # noqa: PLC0415
     from polyell.yade_bridge.plugin import require_plugin  # noqa: PLC0415
 
     w = require_plugin()
@@ -166,7 +168,7 @@ def monte_carlo(semi_axes, seed: int = 0, *, positions=None, orientations=None, 
         O.periodic = True
         O.cell.setBox(*map(float, size))
     mat = make_material(density=density, young=1e9, poisson=0.25, friction=0.5, label="polyell_mc")
-    ids = O.bodies.append([body(a[k], x[k], q[k], material=mat) for k in range(len(a))])
+    ids = O.bodies.append(bodies(a, x, q, material=mat))
     engine = w.PolyEllipsoidMC(stepsPerIteration=int(substeps), label="polyell_mc",
                                **{OPTIONS[k]: v for k, v in options.items()})
     if not periodic:
@@ -178,15 +180,8 @@ def monte_carlo(semi_axes, seed: int = 0, *, positions=None, orientations=None, 
     current = r
     if state is not None:
         engine.loadState(bytes(state))
-    _set_plots()
+    plots(r.history.layout)
     return r
 
 
 current: Relaxation | None = None
-
-
-def _set_plots() -> None:
-    from yade import plot  # noqa: PLC0415
-
-    if not plot.plots:
-        plot.plots = {"steps": ("overlap",), "steps ": ("packing_fraction",)}
