@@ -36,7 +36,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import math
 import os
 import resource
 import shutil
@@ -100,8 +99,9 @@ def container_bounds(scene):
 
 
 def rest_speed(semi_axes):
-    d = metrics.mean_equivalent_diameter(semi_axes)
-    return 1e-2 * math.sqrt(9.81 * d)
+    """RestCriterion's default speed limit (m/s) for the assembly, as run_to_rest sets it."""
+    g = float(np.linalg.norm(_core.SceneOptions().gravity))
+    return _core.RestCriterion().speed_limit(g, metrics.mean_equivalent_diameter(semi_axes))
 
 
 def yade_available():
@@ -859,8 +859,8 @@ def _run_script(name, args, tmp):
 def section_scripts(ctx):
     """What the YADE scripts add to the engines (issue 15): mc_relax.py and deposit.py on
     carrots (one thread) against the same computation in polyell's engines called from Python
-    (polyell.runs.relax; deposition_scene + run_to_rest checked every 200 steps, as the script's
-    200 steps per YADE iteration). "run" is the script's own wall_seconds (YADE scene, engine,
+    (polyell.runs.relax; deposition_scene + run_to_rest, checked every 50 steps as in the
+    script's PolyEllipsoidDeposition). "run" is the script's own wall_seconds (YADE scene, engine,
     measurements; not yade's start or the files); "process" adds yade's start and the output
     files. MC: medians of 3 interleaved runs; DEM: one run each, overhead per step. Then the
     DEM/MC ratio of both on the same assembly."""
@@ -886,7 +886,7 @@ def section_scripts(ctx):
         semi = polyell.assembly("carrot", n, ctx.seed)
         scene = _core.deposition_scene(semi, _core.Material(), runs.container_width(semi), ctx.seed,
                                        threads=1)  # deposit.py's container and material
-        reason, wall = timed(scene.run_to_rest, check_every=200, max_steps=400_000)
+        reason, wall = timed(scene.run_to_rest, max_steps=400_000)
         s, process = _run_script("deposit.py", ["--shape", "carrot", "--n", n, "--seed", ctx.seed], tmp)
         rows.append({"method": "dem", "n": n, "engine_seconds": wall, "engine_steps": scene.iteration,
                      "engine_stop": reason, "script_seconds": s["wall_seconds"], "process_seconds": process,

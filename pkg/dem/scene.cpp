@@ -584,27 +584,24 @@ bool DemScene::check_blow_up() {
   return true;
 }
 
+double rest_speed(const RestCriterion& c, double gravity, double mean_diameter) {
+  if (c.max_speed > 0.0) return c.max_speed;
+  return 1e-2 * std::sqrt(gravity * mean_diameter);
+}
+
 StopReason DemScene::run_to_rest(const RestCriterion& c) {
   validate(c);
-  const auto moving_below_limit = [&](double limit) {
-    std::size_t moving = 0;
-    for (std::size_t i = 0; i < size(); ++i) moving += norm(body_velocity(i)) >= limit;
-    return double(moving) <= c.moving_fraction * double(size());
-  };
-  double speed = c.max_speed;
-  if (speed <= 0.0) {
-    double d = 0.0;
-    for (const PolyEllipsoid& s : shape_) d += 2.0 * s.equivalent_radius();
-    speed = 1e-2 * std::sqrt(norm(options_.gravity) * d / double(size()));
-  }
+  double d = 0.0;
+  for (const PolyEllipsoid& s : shape_) d += 2.0 * s.equivalent_radius();
+  const double speed = rest_speed(c, norm(options_.gravity), d / double(size()));
+  const auto body_speed = [&](std::size_t i) { return norm(body_velocity(i)); };
   long done = 0;
   while (done < c.max_steps) {
     const long k = std::min<long>(c.check_every, c.max_steps - done);
     done += step(k);
     if (stop_reason_ == StopReason::BlowUp || stop_reason_ == StopReason::Unstable)
       return stop_reason_;
-    if (active_contacts_ > 0 && moving_below_limit(speed) &&
-        unbalanced_force() < c.unbalanced_force) {
+    if (at_rest(c, size(), body_speed, speed, unbalanced_force(), active_contacts_ > 0)) {
       stop_reason_ = StopReason::Rest;
       stop_message_ = "rest";
       return stop_reason_;

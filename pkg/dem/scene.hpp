@@ -75,6 +75,23 @@ struct RestCriterion {
 /// Throws std::invalid_argument naming the first bad field and its value.
 void validate(const RestCriterion& criterion);
 
+/// The speed at and above which a particle counts as moving: criterion.max_speed, or when that
+/// is <= 0, 1e-2 sqrt(|g| d_mean) (gravity |g| in m/s^2, d_mean the mean volume-equivalent
+/// diameter in m).
+double rest_speed(const RestCriterion& criterion, double gravity, double mean_diameter);
+
+/// The criterion's rule, for DemScene::run_to_rest and for YADE's own loop alike: there are
+/// contacts, the unbalanced-force ratio is below criterion.unbalanced_force, and at most
+/// moving_fraction of the n particles move at speed_limit or faster (speed(i) -> |v_i|, m/s).
+template <class Speed>
+bool at_rest(const RestCriterion& criterion, std::size_t n, Speed speed, double speed_limit,
+             double unbalanced_force, bool contacts) {
+  if (!contacts || !(unbalanced_force < criterion.unbalanced_force)) return false;
+  std::size_t moving = 0;
+  for (std::size_t i = 0; i < n; ++i) moving += speed(i) >= speed_limit;
+  return double(moving) <= criterion.moving_fraction * double(n);
+}
+
 struct EnergyBudget {
   double kinetic = 0.0, potential = 0.0, elastic = 0.0;  // J
   double dissipated_damping = 0.0, dissipated_friction = 0.0, dissipated_local = 0.0;  // J

@@ -2,8 +2,10 @@
 // Python value classes of the engines' option structs (see options.hpp).
 #include "options.hpp"
 
+#include <pybind11/numpy.h>
 #include <pybind11/stl.h>
 
+#include <cmath>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -290,7 +292,35 @@ diameter); ``max_steps`` caps one call.)doc");
       .def_readwrite("max_steps", &RestCriterion::max_steps, "steps in one call")
       .def_readwrite("check_every", &RestCriterion::check_every, "steps between checks")
       .def_readwrite("moving_fraction", &RestCriterion::moving_fraction,
-                     "share of particles allowed at or above max_speed, [0, 1)");
+                     "share of particles allowed at or above max_speed, [0, 1)")
+      .def(
+          "speed_limit",
+          [](const RestCriterion& c, double gravity, double mean_diameter) {
+            if (!(std::isfinite(gravity) && gravity >= 0.0 && std::isfinite(mean_diameter) &&
+                  mean_diameter > 0.0))
+              throw std::invalid_argument("RestCriterion.speed_limit: gravity must be >= 0 and "
+                                          "mean_diameter > 0, got " + std::to_string(gravity) +
+                                          ", " + std::to_string(mean_diameter));
+            return rest_speed(c, gravity, mean_diameter);
+          },
+          pyb::arg("gravity"), pyb::arg("mean_diameter"),
+          "the speed at and above which a particle moves (m/s): max_speed, or 1e-2 sqrt(|g| "
+          "<d>) for |g| = gravity (m/s^2) and <d> = mean_diameter (m)")
+      .def(
+          "at_rest",
+          [](const RestCriterion& c, const pyb::array_t<double, pyb::array::c_style | pyb::array::forcecast>& speeds,
+             double unbalanced_force, double speed_limit, bool contacts) {
+            validate(c);
+            const double* v = speeds.data();
+            return at_rest(c, static_cast<std::size_t>(speeds.size()),
+                           [v](std::size_t i) { return v[i]; }, speed_limit, unbalanced_force,
+                           contacts);
+          },
+          pyb::arg("speeds"), pyb::arg("unbalanced_force"), pyb::arg("speed_limit"),
+          pyb::arg("contacts") = true,
+          "the criterion's rule (DemScene.run_to_rest's, in C++) on a state from elsewhere, e.g. "
+          "YADE's own loop: contacts, unbalanced_force below the criterion's and at most "
+          "moving_fraction of the particles' speeds (m/s) at speed_limit or above");
 }
 
 }  // namespace polyell::py

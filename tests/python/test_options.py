@@ -91,6 +91,33 @@ def test_scene_options_and_rest_criterion_reach_the_dem_scene():
         s.run_to_rest(speed=1.0)
 
 
+def test_rest_rule_is_one_rule():
+    c = pe.RestCriterion(moving_fraction=0.1, unbalanced_force=0.01)
+    slow, fast = np.zeros(20), np.zeros(20)
+    fast[:3] = 1.0  # 3 of 20 at the limit: above a 10 % share
+    assert c.at_rest(slow, 0.005, speed_limit=1.0)
+    assert not c.at_rest(fast, 0.005, speed_limit=1.0)
+    assert c.at_rest(fast[2:], 0.005, speed_limit=1.0)  # 1 of 18: within the share
+    assert not c.at_rest(fast[:2], 0.005, speed_limit=1.0)  # at the limit counts as moving
+    assert not c.at_rest(slow, 0.02, speed_limit=1.0)  # unbalanced
+    assert not c.at_rest(slow, 0.005, speed_limit=1.0, contacts=False)
+    assert not c.at_rest(slow, float("nan"), speed_limit=1.0)  # YADE's ratio without contacts
+    g, d = 9.81, 0.5
+    assert c.speed_limit(g, d) == pytest.approx(1e-2 * np.sqrt(g * d), rel=1e-15)
+    assert pe.RestCriterion(max_speed=0.3).speed_limit(g, d) == 0.3
+    with pytest.raises(ValueError, match="mean_diameter"):
+        c.speed_limit(g, 0.0)
+    # the same decision as DemScene.run_to_rest's at the step it stopped
+    a = np.full((40, 6), 0.5)
+    s = pe.deposition_scene(a, pe.Material(young=1e7), 4.0, 3, threads=1)
+    rc = pe.RestCriterion(check_every=50, max_steps=200_000)
+    assert s.run_to_rest(rc) == "rest"
+    limit = rc.speed_limit(9.81, 1.0)
+    speeds = np.linalg.norm(s.velocities, axis=1)
+    assert rc.at_rest(speeds, s.unbalanced_force(), limit)
+    assert not rc.at_rest(speeds + limit, s.unbalanced_force(), limit)
+
+
 def test_defaults_are_the_engines_own():
     # the YADE-free runs and the scripts' tables read the same structs: one default each
     assert pe.McOptions().tolerance == 1e-4 and pe.McOptions().phi0 == 0.86

@@ -47,9 +47,13 @@ class NativeScene:
         self.wall_ids = list(wall_ids)
         self.container = container
         self.spheres = spheres
-        self.max_speed = max_speed
+        self.max_speed = max_speed  # the speed limit, m/s (RestCriterion.speed_limit)
         self.unbalanced_force = unbalanced_force
         self.moving_fraction = moving_fraction
+        import polyell  # noqa: PLC0415
+
+        self.rest = polyell.RestCriterion(unbalanced_force=unbalanced_force,
+                                          moving_fraction=moving_fraction)
         self.max_iterations = int(max_iterations)
         self.quiet = quiet
         self.representation = "polyell"
@@ -70,14 +74,13 @@ class NativeScene:
         self.wall_seconds = now - self._t0
         speeds = [b.state.vel.norm() for b in (O.bodies[int(i)] for i in self.body_ids)]
         vmax = max(speeds, default=0.0)
-        moving = sum(v >= self.max_speed for v in speeds)
         unb = utils.unbalancedForce()
         if not self.quiet and now - self._last_print > 5.0:
             self._last_print = now
             print(f"[polyell/yade] iter {O.iter}  t={O.time:.4g} s  max|v|={vmax:.3g} m/s  "
                   f"unbalanced={unb:.3g}  wall {self.wall_seconds:.1f} s", flush=True)
-        # polyell.RestCriterion's rule (DemScene::run_to_rest), on YADE's own loop
-        if O.iter > 100 and moving <= self.moving_fraction * len(speeds) and unb < self.unbalanced_force:
+        # polyell.RestCriterion's rule (DemScene::run_to_rest's, in C++), on YADE's own loop
+        if self.rest.at_rest(speeds, unb, self.max_speed, contacts=O.interactions.countReal() > 0):
             self.stop_reason = "rest"
         elif O.iter >= self.max_iterations:
             self.stop_reason = "step_cap"
@@ -290,7 +293,7 @@ def deposition(semi_axes, positions, orientations, *, container, material=None, 
                          iterPeriod=int(check_period), label="polyell_rest")]
     O.dt = dt
     d_mean = 2.0 * float(np.mean([s.equivalent_radius for s in shapes]))
-    vmax = 1e-2 * math.sqrt(float(np.linalg.norm(g)) * d_mean) if max_speed is None else max_speed
+    vmax = polyell.RestCriterion(max_speed=max_speed).speed_limit(float(np.linalg.norm(g)), d_mean)
     _current = NativeScene(a, ids, body_to_shape, wall_ids, (lo.tolist(), hi.tolist()), spheres,
                            vmax, unbalanced_force, max_iterations, quiet, moving_fraction)
     _current.representation, _current.law = representation, law_name
