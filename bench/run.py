@@ -871,32 +871,43 @@ def section_scripts(ctx):
     with tempfile.TemporaryDirectory() as tmp:
         for n in sizes:
             semi = polyell.assembly("carrot", n, ctx.seed)
-            engine, script, process = [], [], []
+            engine, script, run, process = [], [], [], []
             for _ in range(3):  # interleaved, medians: this machine drifts between runs
                 e = runs.relax(semi, ctx.seed, threads=1, shape="carrot")
                 engine.append(e.wall_seconds)
                 s, wall = _run_script("mc_relax.py", ["--shape", "carrot", "--n", n, "--seed", ctx.seed], tmp)
                 script.append(s["wall_seconds"])
+                run.append(s["seconds"]["run"])
                 process.append(wall)
-            rows.append({"method": "mc", "n": n, "engine_seconds": float(np.median(engine)),
-                         "engine_steps": e.info["steps"], "script_seconds": float(np.median(script)),
-                         "process_seconds": float(np.median(process)), "script_steps": s["steps"],
-                         "overhead": float(np.median(script) / np.median(engine)) - 1.0})
+            med = {k: float(np.median(v)) for k, v in
+                   (("engine", engine), ("script", script), ("run", run), ("process", process))}
+            rows.append({"method": "mc", "n": n, "engine_seconds": med["engine"],
+                         "engine_steps": e.info["steps"], "script_seconds": med["script"],
+                         "script_run_seconds": med["run"], "process_seconds": med["process"],
+                         "script_steps": s["steps"], "overhead": med["script"] / med["engine"] - 1.0,
+                         "run_overhead": med["run"] / med["engine"] - 1.0})
         n = sizes[0]
         semi = polyell.assembly("carrot", n, ctx.seed)
-        scene = _core.deposition_scene(semi, _core.Material(), runs.container_width(semi), ctx.seed,
-                                       threads=1)  # deposit.py's container and material
-        reason, wall = timed(scene.run_to_rest, max_steps=400_000)
         s, process = _run_script("deposit.py", ["--shape", "carrot", "--n", n, "--seed", ctx.seed], tmp)
+        # deposit.py's container and material; the engine alone runs to rest, then a second
+        # deposit runs the script's number of steps: its bodies start from poses rounded through
+        # YADE's frames, so its pour takes another path and rests at another step
+        start = lambda: _core.deposition_scene(semi, _core.Material(), runs.container_width(semi),  # noqa: E731
+                                               ctx.seed, threads=1)
+        scene = start()
+        reason, wall = timed(scene.run_to_rest, max_steps=400_000)
+        same = start()
+        _, wall_same = timed(same.step, s["steps"])
         rows.append({"method": "dem", "n": n, "engine_seconds": wall, "engine_steps": scene.iteration,
-                     "engine_stop": reason, "script_seconds": s["wall_seconds"], "process_seconds": process,
-                     "script_steps": s["steps"], "script_stop": s["stop_reason"],
-                     # per step: the script's bodies start from rounded centroid poses, so its
-                     # deposit takes another path and rests at another step
-                     "overhead": (s["wall_seconds"] / s["steps"]) / (wall / scene.iteration) - 1.0})
+                     "engine_stop": reason, "engine_seconds_script_steps": wall_same,
+                     "script_seconds": s["wall_seconds"], "script_run_seconds": s["seconds"]["run"],
+                     "process_seconds": process, "script_steps": s["steps"], "script_stop": s["stop_reason"],
+                     "overhead": s["wall_seconds"] / wall_same - 1.0,
+                     "run_overhead": s["seconds"]["run"] / wall_same - 1.0})
     mc = next(r for r in rows if r["method"] == "mc" and r["n"] == n)
     dem = rows[-1]
     rows.append({"method": "dem/mc", "n": n, "engine_ratio": dem["engine_seconds"] / mc["engine_seconds"],
+                 "engine_ratio_script_steps": dem["engine_seconds_script_steps"] / mc["engine_seconds"],
                  "script_ratio": dem["script_seconds"] / mc["script_seconds"],
                  "process_ratio": dem["process_seconds"] / mc["process_seconds"]})
     return rows
@@ -910,15 +921,21 @@ def _summary_scripts(results):
     if not rows:
         return ""
     lines = ["## scripts: the YADE scripts vs the engines (carrots, one thread)", "",
-             "| method | n | engine s (steps) | script run s (steps) | + yade start, files s | overhead (DEM: per step) |",
-             "|---|---|---|---|---|---|"]
+             "| method | n | engine s (steps) | script s (steps) | of which the run | + yade start, files | script / engine | run / engine |",
+             "|---|---|---|---|---|---|---|---|"]
     for r in rows:
         if "overhead" in r:
-            lines.append(f"| {r['method']} | {r['n']} | {_fmt(r['engine_seconds'])} ({r['engine_steps']}) | "
-                         f"{_fmt(r['script_seconds'])} ({r['script_steps']}) | {_fmt(r['process_seconds'])} | "
-                         f"{100 * r['overhead']:+.1f} % |")
+            engine = r.get("engine_seconds_script_steps", r["engine_seconds"])
+            steps = r["script_steps"] if "engine_seconds_script_steps" in r else r["engine_steps"]
+            lines.append(f"| {r['method']} | {r['n']} | {_fmt(engine)} ({steps}) | "
+                         f"{_fmt(r['script_seconds'])} ({r['script_steps']}) | {_fmt(r['script_run_seconds'])} | "
+                         f"{_fmt(r['process_seconds'])} | {100 * r['overhead']:+.1f} % | {100 * r['run_overhead']:+.1f} % |")
+            if "engine_stop" in r:
+                lines.append(f"| dem, engine to rest | {r['n']} | {_fmt(r['engine_seconds'])} ({r['engine_steps']}, "
+                             f"{r['engine_stop']}) | | | | | |")
         else:
-            lines += ["", f"DEM/MC wall-time ratio, {r['n']} carrots: engines {_fmt(r['engine_ratio'])}, "
+            lines += ["", f"DEM/MC wall-time ratio, {r['n']} carrots: engines {_fmt(r['engine_ratio'])} "
+                          f"({_fmt(r['engine_ratio_script_steps'])} at the script's step count), "
                           f"scripts {_fmt(r['script_ratio'])} (with yade's start and files {_fmt(r['process_ratio'])})"]
     return "\n".join(lines) + "\n"
 
