@@ -2,10 +2,10 @@
 """Packing metrics: packing fraction, coordination number, g(r), fabric, force chains, sizes.
 
 A packing is given as arrays, the columns of packing.csv:
-    semi_axes   (n, 6)  x+, x-, y+, y-, z+, z- in metres
-    centroids   (n, 3)  world CENTROID of each particle (not the shape-frame origin), m
-    quaternions (n, 4)  w, x, y, z, shape frame -> world (normalised here)
-(``polyell.io.read_packing`` gives them as ``semi_axes``, ``positions``, ``orientations``)
+    semi_axes    (n, 6)  x+, x-, y+, y-, z+, z- in metres
+    positions    (n, 3)  world CENTROID of each particle (not the shape-frame origin), m
+    orientations (n, 4)  w, x, y, z, shape frame -> world (normalised here)
+(the names of ``polyell.io.read_packing``, the engines and ``polyell.runs``)
 and optionally a box ``box_lo`` (3,), ``box_size`` (3,) with ``periodic`` (all three axes
 wrap, minimum image) or not (six walls at the faces). Contacts are arrays ``i`` (m,),
 ``j`` (m,) (``j < 0``: a wall, ``j = -1 - face``, face = 2 axis + (0 low | 1 high)),
@@ -98,17 +98,17 @@ class FractionProfile:
     standard_error: np.ndarray
 
 
-def packing_fraction(semi_axes, centroids, quaternions, *, box_lo, box_size, periodic=False) -> float:
+def packing_fraction(semi_axes, positions, orientations, *, box_lo, box_size, periodic=False) -> float:
     """Packing fraction of a box: sum of particle volumes / box volume (exact).
 
     Meant for a periodic box (where it is exact by construction) or a walled box the particles
     fill; for a deposit with a free surface use ``interior_packing_fraction``.
     """
     return float(_core.metrics_box_packing_fraction(
-        semi_axes, centroids, quaternions, box_lo=box_lo, box_size=box_size, periodic=periodic))
+        semi_axes, positions, orientations, box_lo=box_lo, box_size=box_size, periodic=periodic))
 
 
-def region_packing_fraction(semi_axes, centroids, quaternions, *, region_lo, region_hi,
+def region_packing_fraction(semi_axes, positions, orientations, *, region_lo, region_hi,
                             box_lo=None, box_size=None, periodic=False,
                             samples_per_particle=1024, seed=0) -> FractionEstimate:
     """Packing fraction of the box region [region_lo, region_hi].
@@ -124,14 +124,14 @@ def region_packing_fraction(semi_axes, centroids, quaternions, *, region_lo, reg
     if lo.shape != (3,) or hi.shape != (3,):
         raise ValueError(f"region_lo and region_hi must have shape (3,), got {lo.shape} and {hi.shape}")
     d = _core.metrics_region_packing_fraction(
-        semi_axes, centroids, quaternions, box_lo=box_lo, box_size=box_size, periodic=periodic,
+        semi_axes, positions, orientations, box_lo=box_lo, box_size=box_size, periodic=periodic,
         region_lo=lo[None, :], region_hi=hi[None, :], samples_per_particle=samples_per_particle,
         seed=seed)
     return FractionEstimate(float(d["value"][0]), float(d["standard_error"][0]),
                             float(d["region_volume"][0]), int(d["sampled"][0]), lo, hi)
 
 
-def deposit_interior(semi_axes, centroids, quaternions, *, box_lo, box_size, wall_layer=None,
+def deposit_interior(semi_axes, positions, orientations, *, box_lo, box_size, wall_layer=None,
                      surface_layer=None, up_axis=2):
     """Interior region (lo, hi) of a walled deposit.
 
@@ -144,23 +144,23 @@ def deposit_interior(semi_axes, centroids, quaternions, *, box_lo, box_size, wal
     wall_layer = WALL_LAYER_DIAMETERS * d if wall_layer is None else wall_layer
     surface_layer = SURFACE_LAYER_DIAMETERS * d if surface_layer is None else surface_layer
     lo, hi = _core.metrics_deposit_interior(
-        semi_axes, centroids, quaternions, box_lo=box_lo, box_size=box_size, periodic=False,
+        semi_axes, positions, orientations, box_lo=box_lo, box_size=box_size, periodic=False,
         wall_layer=float(wall_layer), surface_layer=float(surface_layer), up_axis=up_axis)
     return np.asarray(lo), np.asarray(hi)
 
 
-def interior_packing_fraction(semi_axes, centroids, quaternions, *, box_lo, box_size,
+def interior_packing_fraction(semi_axes, positions, orientations, *, box_lo, box_size,
                               wall_layer=None, surface_layer=None, up_axis=2,
                               samples_per_particle=1024, seed=0) -> FractionEstimate:
     """Packing fraction of the interior of a walled deposit (``deposit_interior`` region)."""
-    lo, hi = deposit_interior(semi_axes, centroids, quaternions, box_lo=box_lo, box_size=box_size,
+    lo, hi = deposit_interior(semi_axes, positions, orientations, box_lo=box_lo, box_size=box_size,
                               wall_layer=wall_layer, surface_layer=surface_layer, up_axis=up_axis)
-    return region_packing_fraction(semi_axes, centroids, quaternions, region_lo=lo, region_hi=hi,
+    return region_packing_fraction(semi_axes, positions, orientations, region_lo=lo, region_hi=hi,
                                    box_lo=box_lo, box_size=box_size, periodic=False,
                                    samples_per_particle=samples_per_particle, seed=seed)
 
 
-def packing_fraction_profile(semi_axes, centroids, quaternions, *, box_lo=None, box_size=None,
+def packing_fraction_profile(semi_axes, positions, orientations, *, box_lo=None, box_size=None,
                              periodic=False, axis=2, lo=None, hi=None, n_slabs=20,
                              lateral_lo=None, lateral_hi=None, samples_per_particle=512,
                              seed=0) -> FractionProfile:
@@ -177,7 +177,7 @@ def packing_fraction_profile(semi_axes, centroids, quaternions, *, box_lo=None, 
             b0 = float(np.asarray(box_lo, dtype=float)[axis])
             b1 = b0 + float(np.asarray(box_size, dtype=float)[axis])
         else:
-            c = np.asarray(centroids, dtype=float)
+            c = np.asarray(positions, dtype=float)
             r = np.asarray(semi_axes, dtype=float).max(axis=1)
             b0, b1 = float((c[:, axis] - r).min()), float((c[:, axis] + r).max())
         lo = b0 if lo is None else lo
@@ -186,7 +186,7 @@ def packing_fraction_profile(semi_axes, centroids, quaternions, *, box_lo=None, 
         raise ValueError("lateral_lo and lateral_hi must be given together")
     if lateral_lo is None:
         d = _core.metrics_packing_fraction_profile(
-            semi_axes, centroids, quaternions, box_lo=box_lo, box_size=box_size, periodic=periodic,
+            semi_axes, positions, orientations, box_lo=box_lo, box_size=box_size, periodic=periodic,
             axis=axis, lo=float(lo), hi=float(hi), n_slabs=n_slabs,
             samples_per_particle=samples_per_particle, seed=seed)
         edges = np.asarray(d["edges"])
@@ -198,16 +198,16 @@ def packing_fraction_profile(semi_axes, centroids, quaternions, *, box_lo=None, 
         rhi = np.tile(np.asarray(lateral_hi, dtype=float).reshape(3), (n_slabs, 1))
         rlo[:, axis], rhi[:, axis] = edges[:-1], edges[1:]
         d = _core.metrics_region_packing_fraction(
-            semi_axes, centroids, quaternions, box_lo=box_lo, box_size=box_size, periodic=periodic,
+            semi_axes, positions, orientations, box_lo=box_lo, box_size=box_size, periodic=periodic,
             region_lo=rlo, region_hi=rhi, samples_per_particle=samples_per_particle, seed=seed)
     return FractionProfile(axis, edges, 0.5 * (edges[:-1] + edges[1:]), np.asarray(d["value"]),
                            np.asarray(d["standard_error"]))
 
 
-def in_region(centroids, lo, hi) -> np.ndarray:
+def in_region(positions, lo, hi) -> np.ndarray:
     """(n,) bool: centroids inside [lo, hi) (e.g. the ``include`` mask of
     ``coordination_number`` for the interior of a deposit)."""
-    c = np.asarray(centroids, dtype=float).reshape(-1, 3)
+    c = np.asarray(positions, dtype=float).reshape(-1, 3)
     return np.all((c >= np.asarray(lo, dtype=float)) & (c < np.asarray(hi, dtype=float)), axis=1)
 
 
@@ -232,7 +232,7 @@ class Contacts:
         return len(self.i)
 
 
-def geometric_contacts(semi_axes, centroids, quaternions, *, box_lo=None, box_size=None,
+def geometric_contacts(semi_axes, positions, orientations, *, box_lo=None, box_size=None,
                        periodic=False, gap_tolerance=None, include_walls=True) -> Contacts:
     """Contacts found from geometry: pairs whose common-normal gap is <= ``gap_tolerance``
     (metres; default 1e-2 <d>), overlaps included. Broad phase on AABBs inflated by half the
@@ -241,7 +241,7 @@ def geometric_contacts(semi_axes, centroids, quaternions, *, box_lo=None, box_si
     if gap_tolerance is None:
         gap_tolerance = GAP_TOLERANCE_DIAMETERS * mean_equivalent_diameter(semi_axes)
     d = _core.metrics_geometric_contacts(
-        semi_axes, centroids, quaternions, box_lo=box_lo, box_size=box_size, periodic=periodic,
+        semi_axes, positions, orientations, box_lo=box_lo, box_size=box_size, periodic=periodic,
         gap_tolerance=float(gap_tolerance), include_walls=include_walls)
     return Contacts(np.asarray(d["i"]), np.asarray(d["j"]), np.asarray(d["normal"]),
                     np.asarray(d["depth"]), np.asarray(d["point"]), float(gap_tolerance),
@@ -252,11 +252,13 @@ def geometric_contacts(semi_axes, centroids, quaternions, *, box_lo=None, box_si
 class Coordination:
     """Coordination number. ``mean``: mean particle-particle contacts per counted particle;
     ``mean_without_rattlers``: the same over non-rattlers, counting only contacts between
-    non-rattlers; ``histogram[k]``: fraction of counted particles with k contacts (and the
-    same without rattlers); per-particle ``contacts``, ``wall_contacts``, ``rattler``."""
+    non-rattlers, None when every counted particle is a rattler (no rigid backbone:
+    ``has_backbone`` False; an unjammed packing); ``histogram[k]``: fraction of counted
+    particles with k contacts (and the same without rattlers); per-particle ``contacts``,
+    ``wall_contacts``, ``rattler``."""
 
     mean: float
-    mean_without_rattlers: float
+    mean_without_rattlers: float | None
     counted: int
     rattlers: int
     rattler_fraction: float
@@ -266,6 +268,11 @@ class Coordination:
     wall_contacts: np.ndarray
     rattler: np.ndarray
     min_contacts: int
+
+    @property
+    def has_backbone(self) -> bool:
+        """Whether some counted particle is not a rattler (a rigid backbone exists)."""
+        return self.mean_without_rattlers is not None
 
 
 def coordination_number(n, i, j, *, force=None, min_contacts=4, force_threshold=None,
@@ -288,7 +295,8 @@ def coordination_number(n, i, j, *, force=None, min_contacts=4, force_threshold=
         force_threshold=-1.0 if force_threshold is None else float(force_threshold),
         include=include)
     counted = int(d["counted"])
-    return Coordination(float(d["mean"]), float(d["mean_without_rattlers"]), counted,
+    backbone = d["mean_without_rattlers"]
+    return Coordination(float(d["mean"]), None if backbone is None else float(backbone), counted,
                         int(d["rattlers"]), int(d["rattlers"]) / counted,
                         np.asarray(d["histogram"]), np.asarray(d["histogram_without_rattlers"]),
                         np.asarray(d["contacts"]), np.asarray(d["wall_contacts"]),
@@ -311,7 +319,7 @@ class Rdf:
     reference_particles: int
 
 
-def radial_distribution(centroids, *, semi_axes=None, diameter=None, box_lo=None, box_size=None,
+def radial_distribution(positions, *, semi_axes=None, diameter=None, box_lo=None, box_size=None,
                         periodic=False, r_max=5.0, n_bins=250) -> Rdf:
     """Radial distribution function of centroid distances, r in units of the mean
     volume-equivalent diameter (from ``semi_axes``) or of ``diameter`` (m).
@@ -325,7 +333,7 @@ def radial_distribution(centroids, *, semi_axes=None, diameter=None, box_lo=None
         if semi_axes is None:
             raise ValueError("radial_distribution needs semi_axes or diameter, got neither")
         diameter = mean_equivalent_diameter(semi_axes)
-    d = _core.metrics_radial_distribution(centroids, diameter=float(diameter), box_lo=box_lo,
+    d = _core.metrics_radial_distribution(positions, diameter=float(diameter), box_lo=box_lo,
                                           box_size=box_size, periodic=periodic, r_max=r_max,
                                           n_bins=n_bins)
     return Rdf(np.asarray(d["r"]), np.asarray(d["g"]), np.asarray(d["pair_counts"]),
@@ -375,12 +383,12 @@ def contact_fabric(normal, j, *, force=None) -> Fabric:
     return fabric_tensor(n, weights=w)
 
 
-def orientation_fabric(semi_axes, quaternions, *, axis="major") -> Fabric:
+def orientation_fabric(semi_axes, orientations, *, axis="major") -> Fabric:
     """Fabric tensor of particle axes in the world: ``"major"`` is the principal axis of
     smallest moment of inertia (the long axis), ``"minor"`` that of largest moment (an
     oblate's symmetry axis). Particles without a unique such axis (spheres; oblate major,
     prolate minor) are skipped; raises ValueError when none is left."""
-    axes, _ = _core.metrics_particle_axes(semi_axes, quaternions, axis=axis)
+    axes, _ = _core.metrics_particle_axes(semi_axes, orientations, axis=axis)
     if len(axes) == 0:
         raise ValueError(f"no particle has a unique {axis} axis (all spheres?)")
     return fabric_tensor(axes)
@@ -408,7 +416,7 @@ class ForceChains:
     chain_particles: int
 
 
-def force_chains(semi_axes, centroids, quaternions, *, i, j, normal, force, box_lo=None,
+def force_chains(semi_axes, positions, orientations, *, i, j, normal, force, box_lo=None,
                  box_size=None, periodic=False, max_angle_deg=45.0, min_length=3) -> ForceChains:
     """Force chains of a packing with contact forces.
 
@@ -419,7 +427,7 @@ def force_chains(semi_axes, centroids, quaternions, *, i, j, normal, force, box_
     ``max_angle_deg`` of both particles' major directions; (4) chains are connected sets of
     >= ``min_length`` particles joined by links (length = number of particles).
     """
-    d = _core.metrics_force_chains(semi_axes, centroids, quaternions, box_lo=box_lo,
+    d = _core.metrics_force_chains(semi_axes, positions, orientations, box_lo=box_lo,
                                    box_size=box_size, periodic=periodic, i=_indices(i), j=_indices(j), normal=normal,
                                    force=force, max_angle=math.radians(max_angle_deg),
                                    min_length=min_length)

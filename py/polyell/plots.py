@@ -108,7 +108,8 @@ def plot_coordination_histogram(coordinations, *, without_rattlers=False, ax=Non
         h = c.histogram_without_rattlers if without_rattlers else c.histogram
         mean = c.mean_without_rattlers if without_rattlers else c.mean
         z = np.arange(len(h))
-        ax.bar(z - 0.4 + width * (s + 0.5), h, width=width, label=f"{label} (<Z> = {mean:.2f})")
+        note = "no rigid backbone" if mean is None else f"<Z> = {mean:.2f}"
+        ax.bar(z - 0.4 + width * (s + 0.5), h, width=width, label=f"{label} ({note})")
     ax.set_xlabel("contacts Z" + (" (rattlers removed)" if without_rattlers else ""))
     ax.set_ylabel("fraction of particles")
     ax.legend(fontsize=8)
@@ -156,7 +157,7 @@ def plot_chain_lengths(chains, *, ax=None, path=None):
     return _finish(fig, path)
 
 
-def plot_force_network(centroids, *, i, j, force, strong_only=True, chains=None, plane="xz",
+def plot_force_network(positions, *, i, j, force, strong_only=True, chains=None, plane="xz",
                        box_lo=None, box_size=None, periodic=False, max_width=4.0, ax=None,
                        path=None, title=None):
     """The force network: a segment between the centroids of each particle contact, width
@@ -165,7 +166,7 @@ def plot_force_network(centroids, *, i, j, force, strong_only=True, chains=None,
     Periodic: segments are drawn from i to the nearest image of j."""
     if plane not in _PLANES:
         raise ValueError(f"plane must be one of {sorted(_PLANES)}, got {plane!r}")
-    x = np.asarray(centroids, dtype=float)
+    x = np.asarray(positions, dtype=float)
     i = np.asarray(i)
     j = np.asarray(j)
     f = np.linalg.norm(np.asarray(force, dtype=float).reshape(-1, 3), axis=1)

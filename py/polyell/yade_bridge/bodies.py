@@ -63,12 +63,12 @@ def body(semi_axes, center, orientation=(1.0, 0.0, 0.0, 0.0), material=None, fix
     return _new_body(a.tolist(), c.tolist(), (q / nq).tolist(), material, fixed, color)
 
 
-def bodies(semi_axes, centers, orientations, material=None):
-    """body() of each row (semi_axes (n, 6), centers = centroids (n, 3), orientations (n, 4)),
+def bodies(semi_axes, positions, orientations, material=None):
+    """body() of each row (semi_axes (n, 6), positions = centroids (n, 3), orientations (n, 4)),
     the arrays checked once: a list of YADE Bodies for O.bodies.append."""
     a = np.asarray(semi_axes, float).reshape(-1, 6)
     n = len(a)
-    c = _finite("centers", centers, (n, 3))
+    c = _finite("positions", positions, (n, 3))
     q = _finite("orientations", orientations, (n, 4))
     if not np.all(np.isfinite(a)):
         raise ValueError(f"semi_axes must be finite, got row {int(np.argmin(np.isfinite(a).all(axis=1)))}")

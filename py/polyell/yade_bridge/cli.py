@@ -8,7 +8,7 @@ Output folder DIR:
     summary.json     method, shape, n, seed, engine, packing_fraction (+ definition),
                      coordination_number (+ definition), steps, wall_seconds, stop_reason,
                      parameters, ...
-    particles.vtk    surface meshes of the final state (legacy VTK, ParaView)
+    particles.vtk    surface meshes of the final state (legacy VTK, binary; ParaView)
     container.vtk    the walls (when there are walls)
     history.csv      the monitor's rows: energies (DEM) or overlap (MC) per iteration
     scene.yade.gz    O.save() of the final YADE scene
