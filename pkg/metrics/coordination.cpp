@@ -1,6 +1,8 @@
 // SPDX-License-Identifier: MIT
 #include "metrics/coordination.hpp"
 
+#include <limits>
+
 #include <algorithm>
 #include <stdexcept>
 #include <string>
@@ -119,7 +121,8 @@ Coordination coordination_number(std::size_t n, const ContactList& contacts_in,
   }
   if (r.counted == 0) throw std::invalid_argument("no particle is counted (include selects none)");
   r.mean = sum / static_cast<double>(r.counted);
-  r.mean_without_rattlers = nb ? sum_b / static_cast<double>(nb) : 0.0;
+  // No rigid backbone (every counted particle a rattler): no backbone Z to report, not 0.
+  r.mean_without_rattlers = nb ? sum_b / static_cast<double>(nb) : std::numeric_limits<double>::quiet_NaN();
   r.histogram = histogram_of(r.contacts, counted);
   r.histogram_without_rattlers = histogram_of(r.contacts_backbone, backbone);
   return r;

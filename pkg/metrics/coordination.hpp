@@ -33,7 +33,8 @@ struct Coordination {
   std::vector<char> rattler;              // 1 when removed by the rattler rule
   std::vector<int> contacts_backbone;     // contacts to non-rattlers (0 for rattlers)
   double mean = 0.0;                      // mean Z over counted particles
-  double mean_without_rattlers = 0.0;     // mean backbone Z over counted non-rattlers
+  double mean_without_rattlers = 0.0;     // mean backbone Z over counted non-rattlers; NaN
+                                          // when all are rattlers (no rigid backbone)
   std::size_t counted = 0, rattlers = 0;  // rattlers among the counted particles
   std::vector<double> histogram;          // fraction of counted particles with Z = k, k = 0..max
   std::vector<double> histogram_without_rattlers;  // same, backbone Z over non-rattlers

@@ -291,6 +291,8 @@ def coordination(run: Run, *, min_contacts: int | None = None, source: str | Non
                                     min_contacts=min_contacts)
     info = {"mean": z.mean, "mean_without_rattlers": z.mean_without_rattlers,
             "rattlers": z.rattlers, "min_contacts": min_contacts,
+            "backbone": "rigid backbone" if z.has_backbone else
+                        "no rigid backbone: every particle is a rattler (not jammed)",
             "definition": f"2 x particle-particle contacts / n; {how}; walls excluded"}
     return z.mean, info, contacts
 

@@ -260,7 +260,8 @@ void bind_metrics(pyb::module_& m) {
         d["rattler"] = array_of<char, bool>(r.rattler);
         d["contacts_backbone"] = array_of<int, std::int64_t>(r.contacts_backbone);
         d["mean"] = r.mean;
-        d["mean_without_rattlers"] = r.mean_without_rattlers;
+        d["mean_without_rattlers"] = r.counted > r.rattlers ? pyb::object(pyb::float_(r.mean_without_rattlers))
+                                                            : pyb::object(pyb::none());  // no backbone
         d["counted"] = r.counted;
         d["rattlers"] = r.rattlers;
         d["histogram"] = array_of(r.histogram);

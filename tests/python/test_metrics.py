@@ -78,6 +78,10 @@ def test_shrunk_lattice_needs_the_tolerance():
     assert z.mean == 6.0
     z0 = metrics.coordination_number(len(a), [], [])
     assert z0.mean == 0.0 and z0.rattlers == len(a)
+    # every particle a rattler: "no rigid backbone", not a backbone Z of 0
+    assert z0.mean_without_rattlers is None and not z0.has_backbone and z.has_backbone
+    path = metrics.coordination_number(4, [0, 1, 2], [1, 2, 3], min_contacts=2)  # cascades away
+    assert path.rattlers == 4 and path.mean == 1.5 and path.mean_without_rattlers is None
 
 
 def test_walled_lattice_interior_and_profile():

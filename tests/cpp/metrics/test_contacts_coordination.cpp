@@ -132,7 +132,7 @@ TEST(Coordination, CascadeCanRemoveEverything) {
   const Coordination z = coordination_number(4, pairs({{0, 1}, {1, 2}, {2, 3}}), opt);
   EXPECT_EQ(z.rattlers, 4u);
   EXPECT_DOUBLE_EQ(z.mean, 1.5);
-  EXPECT_DOUBLE_EQ(z.mean_without_rattlers, 0.0);
+  EXPECT_TRUE(std::isnan(z.mean_without_rattlers));  // no rigid backbone, not Z = 0
   // A ring survives the same rule.
   const Coordination ring = coordination_number(4, pairs({{0, 1}, {1, 2}, {2, 3}, {3, 0}}), opt);
   EXPECT_EQ(ring.rattlers, 0u);
