@@ -120,9 +120,28 @@ def _difference(table, shape_a, method_a, shape_b, method_b, key="packing_fracti
 def _check_rcp(table):
     phi = _value(table, "sphere", "mc_mono", "packing_fraction")
     return _judge("MC monodisperse spheres ≈ random close packing",
-                  "φ ≈ 0.64 (within ±0.02)",
-                  "Scott & Kilgour 1969 (0.637); Torquato, Truskett & Debenedetti 2000 (MRJ ≈ 0.64)",
-                  phi, "-" if phi is None else f"φ = {phi:.4f}", 0.62, 0.66)
+                  "φ within 0.005 of 0.64 (the jamming point of frictionless spheres)",
+                  "O'Hern, Silbert, Liu & Nagel 2003 (PRE 68, 011306): φ_J = 0.639 ± 0.001; "
+                  "Scott & Kilgour 1969: 0.6366 ± 0.0005",
+                  phi, "-" if phi is None else f"φ = {phi:.4f}", 0.635, 0.645)
+
+
+def _check_isostatic(table):
+    z = _value(table, "sphere", "mc_mono", "coordination_without_rattlers")
+    return _judge("MC monodisperse spheres jammed: isostatic backbone",
+                  "Z without rattlers within 5 % of 2d = 6",
+                  "O'Hern et al. 2003 (Z_c = 2d at jamming); Donev, Torquato & Stillinger 2005 "
+                  "(PRE 71, 011105: Z = 6 in the MRJ state, rattlers excluded)",
+                  z, "-" if z is None else f"Z = {z:.3f}", 5.7, 6.3)
+
+
+def _check_lognormal(table):
+    phi = _value(table, "sphere", "mc", "packing_fraction")
+    return _judge("Log-normal (σ = 0.25) MC spheres at their random close packing",
+                  "φ within 0.005 of 0.655-0.664",
+                  "Farr & Groot 2009 (J. Chem. Phys. 131, 244104): RCP of log-normal spheres, "
+                  "0.655-0.664 at σ = 0.25; Desmond & Weeks 2014 (PRE 90, 022204)",
+                  phi, "-" if phi is None else f"φ = {phi:.4f}", 0.650, 0.669)
 
 
 def _check_lognormal_denser(table):
@@ -130,7 +149,7 @@ def _check_lognormal_denser(table):
     return _judge("Log-normal MC spheres a little denser than monodisperse",
                   "0 < φ(log-normal σ = 0.25) − φ(monodisperse) ≤ 0.04",
                   "Farr & Groot 2009 (J. Chem. Phys. 131, 244104): RCP rises with the log-normal "
-                  "width, by ~0.01 at σ = 0.25",
+                  "width, by ~0.02 at σ = 0.25",
                   d, text, 0.0, 0.04, low_exclusive=True)
 
 
@@ -166,6 +185,8 @@ def _check_rdf_contact(table, method, label):
 #: The checks, in the order the report lists them: name -> function(table) -> Check.
 CHECKS = {
     "rcp": _check_rcp,
+    "isostatic": _check_isostatic,
+    "lognormal_rcp": _check_lognormal,
     "lognormal_denser": _check_lognormal_denser,
     "poured_spheres": _check_poured_spheres,
     "prolate_denser_mc": lambda t: _check_ellipsoids_denser(t, "prolate", "mc"),

@@ -180,14 +180,16 @@ def test_bad_input_fails_with_a_clear_message(tmp_path):
 # ----------------------------------------------------------------------------- the checks
 
 
-def _row(phi=None, rdf_peak=None, err=0.0):
-    return {"packing_fraction": phi, "packing_fraction_error": err, "rdf_peak": rdf_peak}
+def _row(phi=None, rdf_peak=None, err=0.0, z=None):
+    return {"packing_fraction": phi, "packing_fraction_error": err, "rdf_peak": rdf_peak,
+            "coordination_without_rattlers": z}
 
 
 def _known_good():
     """A table as the literature has it."""
     return {
-        "sphere": {"mc_mono": _row(0.64, 1.0), "mc": _row(0.65, 0.98), "dem": _row(0.60, 1.02, 0.003)},
+        "sphere": {"mc_mono": _row(0.639, 1.0, z=6.0), "mc": _row(0.66, 0.98),
+                   "dem": _row(0.60, 1.02, 0.003)},
         "prolate": {"mc": _row(0.70), "dem": _row(0.63)},
         "oblate": {"mc": _row(0.69), "dem": _row(0.62)},
     }
@@ -203,7 +205,11 @@ def test_checks_pass_on_the_known_answers():
 
 @pytest.mark.parametrize("shape, method, key, value, check", [
     ("sphere", "mc_mono", "packing_fraction", 0.58, "rcp"),          # far below RCP
+    ("sphere", "mc_mono", "packing_fraction", 0.623, "rcp"),         # unjammed (fast growth)
     ("sphere", "mc_mono", "packing_fraction", 0.70, "rcp"),          # above RCP
+    ("sphere", "mc_mono", "coordination_without_rattlers", 5.3, "isostatic"),  # hypostatic
+    ("sphere", "mc_mono", "coordination_without_rattlers", 6.5, "isostatic"),  # overcounted
+    ("sphere", "mc", "packing_fraction", 0.637, "lognormal_rcp"),     # the unjammed default's
     ("sphere", "mc", "packing_fraction", 0.63, "lognormal_denser"),   # less dense than mono 0.64
     ("sphere", "mc", "packing_fraction", 0.70, "lognormal_denser"),   # far too dense
     ("sphere", "dem", "packing_fraction", 0.64, "poured_spheres"),    # RCP is not a poured packing
@@ -237,10 +243,10 @@ def test_checks_without_measurements_are_not_available():
 
 
 def test_check_bounds_are_inclusive_and_reported():
-    table = {"sphere": {"mc_mono": _row(0.62)}}
+    table = {"sphere": {"mc_mono": _row(0.635)}}
     c = report.CHECKS["rcp"](table)
-    assert c.outcome == "PASS" and c.measured == pytest.approx(0.62) and c.range_text == "[0.62, 0.66]"
-    table["sphere"]["mc_mono"]["packing_fraction"] = 0.6199
+    assert c.outcome == "PASS" and c.measured == pytest.approx(0.635) and c.range_text == "[0.635, 0.645]"
+    table["sphere"]["mc_mono"]["packing_fraction"] = 0.6349
     assert report.CHECKS["rcp"](table).outcome == "FAIL"
     denser = report.CHECKS["prolate_denser_mc"]({"sphere": {"mc": _row(0.64)}, "prolate": {"mc": _row(0.64)}})
     assert denser.outcome == "FAIL" and "+0.0000" in denser.measured_text  # equal is not denser
