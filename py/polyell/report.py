@@ -117,31 +117,31 @@ def _difference(table, shape_a, method_a, shape_b, method_b, key="packing_fracti
     return a - b, f"{a:.4f} − {b:.4f} = {a - b:+.4f}"
 
 
-def _check_rcp(table):
-    phi = _value(table, "sphere", "mc_mono", "packing_fraction")
-    return _judge("MC monodisperse spheres ≈ random close packing",
-                  "φ within 0.005 of 0.64 (the jamming point of frictionless spheres)",
-                  "O'Hern, Silbert, Liu & Nagel 2003 (PRE 68, 011306): φ_J = 0.639 ± 0.001; "
-                  "Scott & Kilgour 1969: 0.6366 ± 0.0005",
-                  phi, "-" if phi is None else f"φ = {phi:.4f}", 0.635, 0.645)
+def _band(name, expectation, reference, method, key, label, low, high):
+    """A check that the sphere row of ``method`` has ``key`` in [low, high]; ``label`` formats
+    the measured value (e.g. "φ = {:.4f}")."""
+    def check(table):
+        v = _value(table, "sphere", method, key)
+        return _judge(name, expectation, reference, v, "-" if v is None else label.format(v), low, high)
+
+    return check
 
 
-def _check_isostatic(table):
-    z = _value(table, "sphere", "mc_mono", "coordination_without_rattlers")
-    return _judge("MC monodisperse spheres jammed: isostatic backbone",
-                  "Z without rattlers within 5 % of 2d = 6",
-                  "O'Hern et al. 2003 (Z_c = 2d at jamming); Donev, Torquato & Stillinger 2005 "
-                  "(PRE 71, 011105: Z = 6 in the MRJ state, rattlers excluded)",
-                  z, "-" if z is None else f"Z = {z:.3f}", 5.7, 6.3)
-
-
-def _check_lognormal(table):
-    phi = _value(table, "sphere", "mc", "packing_fraction")
-    return _judge("Log-normal (σ = 0.25) MC spheres at their random close packing",
-                  "φ within 0.005 of 0.655-0.664",
-                  "Farr & Groot 2009 (J. Chem. Phys. 131, 244104): RCP of log-normal spheres, "
-                  "0.655-0.664 at σ = 0.25; Desmond & Weeks 2014 (PRE 90, 022204)",
-                  phi, "-" if phi is None else f"φ = {phi:.4f}", 0.650, 0.669)
+_check_rcp = _band(
+    "MC monodisperse spheres ≈ random close packing",
+    "φ within 0.005 of 0.64 (the jamming point of frictionless spheres)",
+    "O'Hern, Silbert, Liu & Nagel 2003 (PRE 68, 011306): φ_J = 0.639 ± 0.001; "
+    "Scott & Kilgour 1969: 0.6366 ± 0.0005", "mc_mono", "packing_fraction", "φ = {:.4f}", 0.635, 0.645)
+_check_isostatic = _band(
+    "MC monodisperse spheres jammed: isostatic backbone", "Z without rattlers within 5 % of 2d = 6",
+    "O'Hern et al. 2003 (Z_c = 2d at jamming); Donev, Torquato & Stillinger 2005 (PRE 71, "
+    "011105: Z = 6 in the MRJ state, rattlers excluded)", "mc_mono",
+    "coordination_without_rattlers", "Z = {:.3f}", 5.7, 6.3)
+_check_lognormal = _band(
+    "Log-normal (σ = 0.25) MC spheres at their random close packing", "φ within 0.005 of 0.655-0.664",
+    "Farr & Groot 2009 (J. Chem. Phys. 131, 244104): RCP of log-normal spheres, 0.655-0.664 at "
+    "σ = 0.25; Desmond & Weeks 2014 (PRE 90, 022204)", "mc", "packing_fraction", "φ = {:.4f}",
+    0.650, 0.669)
 
 
 def _check_lognormal_denser(table):
@@ -174,12 +174,11 @@ def _check_ellipsoids_denser(table, shape, method):
                   low_exclusive=True)
 
 
-def _check_rdf_contact(table, method, label):
-    r = _value(table, "sphere", method, "rdf_peak")
-    return _judge(f"g(r) of spheres peaks at contact, {label}",
-                  "first peak of g(r) (first bin within 10 % of the highest) at r = 1 <d> ± 0.15",
-                  "Bernal 1960; Donev, Torquato & Stillinger 2005 (contact δ-peak of jammed spheres)",
-                  r, "-" if r is None else f"r_peak = {r:.3f} <d>", 0.85, 1.15)
+def _check_rdf_contact(method, label):
+    return _band(f"g(r) of spheres peaks at contact, {label}",
+                 "first peak of g(r) (first bin within 10 % of the highest) at r = 1 <d> ± 0.15",
+                 "Bernal 1960; Donev, Torquato & Stillinger 2005 (contact δ-peak of jammed spheres)",
+                 method, "rdf_peak", "r_peak = {:.3f} <d>", 0.85, 1.15)
 
 
 #: The checks, in the order the report lists them: name -> function(table) -> Check.
@@ -193,9 +192,9 @@ CHECKS = {
     "oblate_denser_mc": lambda t: _check_ellipsoids_denser(t, "oblate", "mc"),
     "prolate_denser_dem": lambda t: _check_ellipsoids_denser(t, "prolate", "dem"),
     "oblate_denser_dem": lambda t: _check_ellipsoids_denser(t, "oblate", "dem"),
-    "rdf_contact_mc_mono": lambda t: _check_rdf_contact(t, "mc_mono", "MC monodisperse"),
-    "rdf_contact_mc": lambda t: _check_rdf_contact(t, "mc", "MC log-normal"),
-    "rdf_contact_dem": lambda t: _check_rdf_contact(t, "dem", "DEM log-normal"),
+    "rdf_contact_mc_mono": _check_rdf_contact("mc_mono", "MC monodisperse"),
+    "rdf_contact_mc": _check_rdf_contact("mc", "MC log-normal"),
+    "rdf_contact_dem": _check_rdf_contact("dem", "DEM log-normal"),
 }
 
 
