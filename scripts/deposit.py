@@ -119,11 +119,9 @@ def start_state(args, material):
 
 
 def _material(args):
-    return polyell.Material(density=args.density, young=args.young, poisson=args.poisson,
-                            friction=args.friction, restitution=args.restitution,
-                            local_damping=args.local_damping,
-                            rolling_friction=args.rolling_friction,
-                            rolling_damping=args.rolling_damping)
+    from polyell.yade_bridge.bodies import MATERIAL_FIELDS
+
+    return polyell.Material(**{k: getattr(args, k) for k in MATERIAL_FIELDS})
 
 
 def main(argv):

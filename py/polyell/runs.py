@@ -11,7 +11,8 @@ The rules, each written once:
 - container: ``container_width`` (a square open box for a bed ``aspect`` x as tall as wide at
   phi ~ 0.6, at least three particle lengths) and ``bounding_box`` (the exact AABBs of a
   packing, padded: the box a settled MC packing gets);
-- rest: the C++ RestCriterion (DemScene.run_to_rest; the YADE engine reads the same struct);
+- rest: the C++ RestCriterion (DemScene.run_to_rest; PolyEllipsoidDeposition reads the same
+  struct, YADE's own loop calls RestCriterion.at_rest);
 - packing fraction: periodic box exact; a walled packing over its interior region
   (``interior_fraction``: side walls and floor shrunk by WALL_LAYER <d>, the free surface by
   SURFACE_LAYER <d>, layers halved down to 1/4 where a small deposit leaves no region);
@@ -31,7 +32,8 @@ import polyell
 from polyell import io, metrics
 
 __all__ = ["GAP_TOLERANCE", "SURFACE_LAYER", "WALL_LAYER", "PackingFraction", "Run",
-           "aabbs", "bounding_box", "container_width", "coordination", "deposit", "deposit_region",
+           "aabbs", "bounding_box", "contact_gap", "container_width", "coordination", "deposit",
+           "deposit_region",
            "geometric_contacts",
            "interior_fraction", "measure_box", "packing_fraction", "relax", "rest", "settle"]
 
@@ -61,6 +63,11 @@ class Run:
     contacts: dict | None = None
     info: dict = field(default_factory=dict)
     source: str = "run here"
+
+
+def contact_gap(semi_axes) -> float:
+    """The gap (m) within which two particles count as in contact: GAP_TOLERANCE x <d>."""
+    return GAP_TOLERANCE * metrics.mean_equivalent_diameter(semi_axes)
 
 
 # ----------------------------------------------------------------------------- containers
@@ -123,8 +130,8 @@ def relax(semi_axes, seed: int = 0, *, options=None, max_steps: int = 100_000,
         raise RuntimeError(f"MC relaxation of {shape or 'the assembly'} did not converge in "
                            f"{mc.steps} steps (mean relative overlap {mc.mean_relative_overlap:.3g}"
                            f" > tolerance {opts.tolerance:g}); raise max_steps or the tolerance")
-    gap = GAP_TOLERANCE * metrics.mean_equivalent_diameter(semi_axes)
-    contacts = {k: np.asarray(v) for k, v in dict(mc.contacts(gap_tolerance=gap)).items()}
+    found = mc.contacts(gap_tolerance=contact_gap(semi_axes))
+    contacts = {k: np.asarray(v) for k, v in dict(found).items()}
     periodic = opts.boundary == polyell.McBoundary.periodic
     lo, size = np.asarray(mc.box_lo, float), np.asarray(mc.box_size, float)
     return Run("mc", shape, np.asarray(semi_axes, float), np.asarray(mc.positions, float),
@@ -278,7 +285,7 @@ def coordination(run: Run, *, min_contacts: int | None = None, source: str | Non
     dem_like = contacts is not None and "force" in contacts
     if min_contacts is None:
         min_contacts = 2 if dem_like else 4
-    gap = GAP_TOLERANCE * metrics.mean_equivalent_diameter(a)
+    gap = contact_gap(a)
     if contacts is None:
         lo, size, periodic = measure_box(run)
         contacts, note = geometric_contacts(a, run.positions, run.orientations, lo, size, periodic, gap)

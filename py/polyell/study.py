@@ -299,7 +299,7 @@ def analyse(run: Run, args) -> Analysis:
         min_contacts = 2
         details["contacts_definition"] = "engine contacts (overlap > 0, force-carrying)"
     else:
-        gap = methods.GAP_TOLERANCE * d
+        gap = methods.contact_gap(a)
         c, note = _timed(t, "contacts", methods.geometric_contacts, a, x, q, lo, size, periodic, gap)
         min_contacts = 4
         details["contacts_definition"] = (f"geometric, common-normal gap <= {methods.GAP_TOLERANCE:g} "

@@ -164,12 +164,13 @@ it, convex grains rocking or rolling on a floor or in a pit are damped only by s
           [](const pyb::object& self, const pyb::kwargs& fields) {
             pyb::dict d = material_dict(self.cast<const Material&>());
             for (auto item : fields) {
-              if (!d.contains(item.first))
+              if (!d.contains(item.first)) {
+                std::string known;
+                for (auto k : d) known += (known.empty() ? "" : ", ") + pyb::str(k.first).cast<std::string>();
                 throw std::invalid_argument("Material: unknown field '" +
                                             pyb::str(item.first).cast<std::string>() +
-                                            "' (known: density, young, poisson, friction, "
-                                            "restitution, local_damping, damping_ratio, "
-                                            "rolling_friction, rolling_damping)");
+                                            "' (known: " + known + ")");
+              }
               d[item.first] = item.second;
             }
             return self.get_type()(**d);

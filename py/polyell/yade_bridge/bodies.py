@@ -18,7 +18,8 @@ import numpy as np
 
 from polyell.yade_bridge import frames
 
-__all__ = ["bodies", "body", "centroid_pose", "centroid_poses", "make_material", "shape_pose"]
+__all__ = ["MATERIAL_FIELDS", "bodies", "body", "centroid_pose", "centroid_poses", "frict_mat",
+           "make_material", "resolved_material", "shape_pose"]
 
 
 
@@ -36,11 +37,45 @@ def make_material(density: float, young: float, poisson: float, friction: float,
     return mat
 
 
+MATERIAL_FIELDS = ("density", "young", "poisson", "friction", "restitution", "local_damping",
+                   "rolling_friction", "rolling_damping")
+
+
+def resolved_material(material=None, **fields):
+    """polyell.Material ``material`` (default Material()) with the fields that are not None
+    replaced (ValueError naming a bad one)."""
+    import polyell  # noqa: PLC0415
+
+    m = polyell.Material() if material is None else material
+    if not isinstance(m, polyell.Material):
+        raise ValueError(f"material must be a polyell.Material, got {type(m).__name__}")
+    return m.replace(**{k: v for k, v in fields.items() if v is not None})
+
+
+def frict_mat(m, label: str = "polyell"):
+    """The YADE FrictMat of polyell.Material m (elastic constants, friction, density), added
+    to O.materials."""
+    return make_material(density=m.density, young=m.young, poisson=m.poisson,
+                         friction=m.friction, label=label)
+
+
 def _finite(name, value, shape):
     v = np.asarray(value, float)
     if v.shape != shape or not np.all(np.isfinite(v)):
         raise ValueError(f"{name} must be {len(v.ravel()) if v.ndim else 1} finite numbers of shape "
                          f"{shape}, got {value!r}")
+    return v
+
+
+def _finite_rows(name, value, n, width):
+    """value as an (n, width) float array; ValueError naming the shape or the first bad row."""
+    v = np.asarray(value, float)
+    if v.shape != (n, width):
+        raise ValueError(f"{name} must be {n} rows of {width} numbers, got shape {v.shape}")
+    bad = ~np.isfinite(v).all(axis=1)
+    if bad.any():
+        k = int(np.argmax(bad))
+        raise ValueError(f"{name}[{k}] must be finite, got {v[k].tolist()}")
     return v
 
 
@@ -66,16 +101,13 @@ def body(semi_axes, center, orientation=(1.0, 0.0, 0.0, 0.0), material=None, fix
 def bodies(semi_axes, positions, orientations, material=None):
     """body() of each row (semi_axes (n, 6), positions = centroids (n, 3), orientations (n, 4)),
     the arrays checked once: a list of YADE Bodies for O.bodies.append."""
-    a = np.asarray(semi_axes, float).reshape(-1, 6)
-    n = len(a)
-    c = _finite("positions", positions, (n, 3))
-    q = _finite("orientations", orientations, (n, 4))
-    if not np.all(np.isfinite(a)):
-        raise ValueError(f"semi_axes must be finite, got row {int(np.argmin(np.isfinite(a).all(axis=1)))}")
+    n = len(semi_axes)
+    a, c, q = (_finite_rows(name, v, n, width) for name, v, width in (
+        ("semi_axes", semi_axes, 6), ("positions", positions, 3), ("orientations", orientations, 4)))
     nq = np.array([np.linalg.norm(r) for r in q])  # as body() does, to the last bit
     if not np.all(nq > 1e-12):
         k = int(np.argmin(nq > 1e-12))
-        raise ValueError(f"orientation {k} must be a non-zero quaternion (w, x, y, z), got {q[k].tolist()}")
+        raise ValueError(f"orientations[{k}] must be a non-zero quaternion (w, x, y, z), got {q[k].tolist()}")
     q = q / nq[:, None]
     return [_new_body(ak, ck, qk, material) for ak, ck, qk in zip(a.tolist(), c.tolist(), q.tolist())]
 

@@ -19,6 +19,7 @@ import time
 import numpy as np
 
 from polyell.yade_bridge import frames
+from polyell.yade_bridge.bodies import MATERIAL_FIELDS, frict_mat, resolved_material
 from polyell.yade_bridge.plugin import History, plots
 
 __all__ = ["Deposit", "dem", "deposition", "settle"]
@@ -137,7 +138,7 @@ def dem(semi_axes, positions, orientations, *, container, velocities=None,
     m = resolved_material(material, density=density, young=young, poisson=poisson,
                           friction=friction, restitution=restitution, local_damping=local_damping,
                           rolling_friction=rolling_friction, rolling_damping=rolling_damping)
-    mat = _frict_mat(m)
+    mat = frict_mat(m)
     a = np.asarray(semi_axes, float).reshape(-1, 6)
     x = np.asarray(positions, float).reshape(len(a), 3)
     q = np.asarray(orientations, float).reshape(len(a), 4)
@@ -149,29 +150,6 @@ def dem(semi_axes, positions, orientations, *, container, velocities=None,
     return _deposit(w, ids, a, container, m, mat, state, gravity, substeps, max_speed,
                     unbalanced_force, moving_fraction, threads, dt_safety, verlet_margin, quiet,
                     progress_seconds)
-
-
-MATERIAL_FIELDS = ("density", "young", "poisson", "friction", "restitution", "local_damping",
-                   "rolling_friction", "rolling_damping")
-
-
-def resolved_material(material=None, **fields):
-    """polyell.Material ``material`` (default Material()) with the fields that are not None
-    replaced (ValueError naming a bad one)."""
-    import polyell  # noqa: PLC0415
-
-    m = polyell.Material() if material is None else material
-    if not isinstance(m, polyell.Material):
-        raise ValueError(f"material must be a polyell.Material, got {type(m).__name__}")
-    return m.replace(**{k: v for k, v in fields.items() if v is not None})
-
-
-def _frict_mat(m):
-    """The YADE FrictMat of polyell.Material m (elastic constants, friction, density)."""
-    from polyell.yade_bridge.bodies import make_material  # noqa: PLC0415
-
-    return make_material(density=m.density, young=m.young, poisson=m.poisson,
-                         friction=m.friction, label="polyell")
 
 
 def _deposit(w, ids, a, container, m, mat, state, gravity, substeps, max_speed,
@@ -247,7 +225,7 @@ def settle(container=None, clearance: float = 1e-3, *, material=None, **options)
         raise ValueError("settle(): O.bodies has no dynamic PolyEllipsoid body")
     a = np.array([list(O.bodies[i].shape.semiAxes) for i in ids])
     m = resolved_material(material, **{k: options.pop(k) for k in MATERIAL_FIELDS if k in options})
-    mat = _frict_mat(m)
+    mat = frict_mat(m)
     for i in ids:
         b = O.bodies[i]
         b.material = mat

@@ -14,7 +14,9 @@ exact signed distance sampled on a grid in the principal frame (Ig2_LevelSet_Lev
 Law2_ScGeom_FrictPhys_CundallStrack: YADE's level sets give no curvature radii for Hertz, energy
 dissipated by NewtonIntegrator's local damping).
 Walls: the open-top container as YADE Wall bodies (Box bodies for level sets). Rest:
-utils.unbalancedForce() below ``unbalanced_force`` and the largest speed below ``max_speed``.
+polyell.RestCriterion's rule (RestCriterion.at_rest, DemScene.run_to_rest's) on YADE's real
+interactions, utils.unbalancedForce() and the bodies' speeds, checked every check_period
+iterations.
 
 Body frames: a PolyEllipsoid or LevelSet body's frame is the shape's principal frame, so
 q_shape = ori (x) q_p^-1 (q_p = PolyEllipsoid.principalOri: principal -> shape frame); for
@@ -39,21 +41,17 @@ class NativeScene:
     """Bookkeeping of a YADE-native deposition: particle bodies, walls, frames, rest check."""
 
     def __init__(self, semi_axes, body_ids, body_to_shape, wall_ids, container, spheres: bool,
-                 max_speed: float, unbalanced_force: float, max_iterations: int, quiet: bool,
-                 moving_fraction: float = 0.0):
+                 rest, max_speed: float, max_iterations: int, quiet: bool):
+        """rest: the polyell.RestCriterion of the deposit; max_speed: its speed limit (m/s,
+        RestCriterion.speed_limit of the scene)."""
         self.semi_axes = np.asarray(semi_axes, float)
         self.body_ids = np.asarray(body_ids, np.int64)
         self.body_to_shape = np.asarray(body_to_shape, float)
         self.wall_ids = list(wall_ids)
         self.container = container
         self.spheres = spheres
-        self.max_speed = max_speed  # the speed limit, m/s (RestCriterion.speed_limit)
-        self.unbalanced_force = unbalanced_force
-        self.moving_fraction = moving_fraction
-        import polyell  # noqa: PLC0415
-
-        self.rest = polyell.RestCriterion(unbalanced_force=unbalanced_force,
-                                          moving_fraction=moving_fraction)
+        self.rest = rest
+        self.max_speed = max_speed
         self.max_iterations = int(max_iterations)
         self.quiet = quiet
         self.representation = "polyell"
@@ -142,11 +140,12 @@ def check() -> None:
     if _current is None:
         from yade import wrapper  # noqa: PLC0415
 
+        import polyell  # noqa: PLC0415
+
         d = json.loads(wrapper.Omega().tags[TAG])
         _current = NativeScene(d["semi_axes"], d["body_ids"], d["body_to_shape"], d["wall_ids"],
-                               d["container"], d["spheres"], d["max_speed"],
-                               d["unbalanced_force"], d["max_iterations"], quiet=False,
-                               moving_fraction=d.get("moving_fraction", 0.0))
+                               d["container"], d["spheres"], polyell.RestCriterion(**d["rest"]),
+                               d["max_speed"], d["max_iterations"], quiet=False)
     _current.check()
 
 
@@ -209,8 +208,7 @@ def deposition(semi_axes, positions, orientations, *, container, material=None, 
     from polyell import PolyEllipsoid  # noqa: PLC0415
     from yade import utils, wrapper  # noqa: PLC0415
 
-    from polyell.yade_bridge.bodies import body, make_material  # noqa: PLC0415
-    from polyell.yade_bridge.deposition import resolved_material  # noqa: PLC0415
+    from polyell.yade_bridge.bodies import body, frict_mat, resolved_material  # noqa: PLC0415
     from polyell.yade_bridge.plugin import engines, time_step  # noqa: PLC0415
 
     import polyell  # noqa: PLC0415
@@ -220,10 +218,10 @@ def deposition(semi_axes, positions, orientations, *, container, material=None, 
                           rolling_friction=rolling_friction, rolling_damping=rolling_damping)
     density, young, poisson, friction = m.density, m.young, m.poisson, m.friction
     restitution, rolling_friction, rolling_damping = m.restitution, m.rolling_friction, m.rolling_damping
-    rc = polyell.RestCriterion()
+    given = {"max_speed": max_speed, "unbalanced_force": unbalanced_force,
+             "moving_fraction": moving_fraction}
+    rest = polyell.RestCriterion(**{k: v for k, v in given.items() if v is not None})
     gravity = polyell.SceneOptions().gravity if gravity is None else gravity
-    unbalanced_force = rc.unbalanced_force if unbalanced_force is None else unbalanced_force
-    moving_fraction = rc.moving_fraction if moving_fraction is None else moving_fraction
     if representation not in REPRESENTATIONS:
         raise ValueError(f"representation must be one of {REPRESENTATIONS}, got {representation!r}")
     O = wrapper.Omega()
@@ -235,8 +233,7 @@ def deposition(semi_axes, positions, orientations, *, container, material=None, 
     spheres = all(str(s.kind).endswith("Sphere") for s in shapes)
     if representation == "yade-sphere" and not spheres:
         raise ValueError("representation='yade-sphere' needs spheres (equal semi-axes)")
-    mat = make_material(density=density, young=young, poisson=poisson, friction=friction,
-                        label="polyell_native")
+    mat = frict_mat(m, label="polyell_native")
     bodies, body_to_shape = [], []
     for k, s in enumerate(shapes):
         if representation == "polyell":
@@ -293,15 +290,14 @@ def deposition(semi_axes, positions, orientations, *, container, material=None, 
                          iterPeriod=int(check_period), label="polyell_rest")]
     O.dt = dt
     d_mean = 2.0 * float(np.mean([s.equivalent_radius for s in shapes]))
-    vmax = polyell.RestCriterion(max_speed=max_speed).speed_limit(float(np.linalg.norm(g)), d_mean)
+    vmax = rest.speed_limit(float(np.linalg.norm(g)), d_mean)
     _current = NativeScene(a, ids, body_to_shape, wall_ids, (lo.tolist(), hi.tolist()), spheres,
-                           vmax, unbalanced_force, max_iterations, quiet, moving_fraction)
+                           rest, vmax, max_iterations, quiet)
     _current.representation, _current.law = representation, law_name
     O.tags[TAG] = json.dumps({"semi_axes": a.tolist(), "body_ids": list(map(int, ids)),
                               "body_to_shape": body_to_shape.tolist(), "wall_ids": wall_ids,
                               "container": _current.container, "spheres": spheres,
-                              "max_speed": vmax, "unbalanced_force": unbalanced_force,
-                              "moving_fraction": moving_fraction,
+                              "rest": rest.as_dict(), "max_speed": vmax,
                               "max_iterations": int(max_iterations),
                               "representation": representation, "law": law_name})
     return _current

@@ -76,13 +76,13 @@ class Relaxation:
         """MonteCarloPacking.contacts() of the bodies' poses now: the pairs within polyell.runs'
         contact gap (GAP_TOLERANCE x <d>), overlaps included."""
         import polyell  # noqa: PLC0415
-        from polyell import metrics, runs  # noqa: PLC0415
+        from polyell import runs  # noqa: PLC0415
 
         pos, ori = self.state()
         lo, size = self.box()
         mc = polyell.MonteCarloPacking(self.semi_axes, positions=pos, orientations=ori, box_lo=lo,
                                        box_size=size, boundary="periodic" if self.periodic else "walls")
-        gap = runs.GAP_TOLERANCE * metrics.mean_equivalent_diameter(self.semi_axes)
+        gap = runs.contact_gap(self.semi_axes)
         return {k: np.asarray(v) for k, v in dict(mc.contacts(gap_tolerance=gap)).items()}
 
     def monitor(self) -> None:
@@ -128,7 +128,7 @@ class Relaxation:
 
 def monte_carlo(semi_axes, seed: int = 0, *, positions=None, orientations=None, box_lo=None,
                 box_size=None, state: bytes | None = None, phi0: float | None = None,
-                boundary: str = "periodic", density: float = 2650.0, substeps: int = 10,
+                boundary: str = "periodic", density: float | None = None, substeps: int = 10,
                 quiet: bool = False, progress_seconds: float = 5.0, **options) -> Relaxation:
     """PolyEllipsoid bodies of the assembly and O.engines = [PolyEllipsoidMC, monitor].
 
@@ -137,11 +137,12 @@ def monte_carlo(semi_axes, seed: int = 0, *, positions=None, orientations=None, 
     PolyEllipsoidMC.saveState() / MonteCarloPacking.save_state() snapshot (a checkpoint's
     state-*.bin) of these bodies at these poses: the relaxation continues bitwise (ValueError if
     it does not fit). boundary: "periodic" (O.cell) or "walls". substeps: MC steps per YADE
-    iteration. density: the bodies' mass and inertia (kg/m^3). options: see OPTIONS."""
+    iteration. density: the bodies' mass and inertia (kg/m^3; default polyell.Material's).
+    options: see OPTIONS."""
     import polyell  # noqa: PLC0415
     from yade import wrapper  # noqa: PLC0415
 
-    from polyell.yade_bridge.bodies import bodies, make_material  # noqa: PLC0415
+    from polyell.yade_bridge.bodies import bodies, frict_mat, resolved_material  # noqa: PLC0415
     from polyell.yade_bridge.plugin import require_plugin  # noqa: PLC0415
 
     w = require_plugin()
@@ -167,7 +168,8 @@ def monte_carlo(semi_axes, seed: int = 0, *, positions=None, orientations=None, 
             lo = np.zeros(3)
         O.periodic = True
         O.cell.setBox(*map(float, size))
-    mat = make_material(density=density, young=1e9, poisson=0.25, friction=0.5, label="polyell_mc")
+    # Only the density matters to the relaxation (mass, inertia); the rest is Material()'s.
+    mat = frict_mat(resolved_material(density=density), label="polyell_mc")
     ids = O.bodies.append(bodies(a, x, q, material=mat))
     engine = w.PolyEllipsoidMC(stepsPerIteration=int(substeps), label="polyell_mc",
                                **{OPTIONS[k]: v for k, v in options.items()})
