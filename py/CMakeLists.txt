@@ -29,6 +29,7 @@ set(POLYELL_PY_SOURCES
   polyell/parameters.py
   polyell/plots.py
   polyell/io.py
+  polyell/vtkfiles.py
   polyell/report.py
   polyell/runs.py
   polyell/study.py
@@ -37,6 +38,7 @@ set(POLYELL_PY_SOURCES
   polyell/yade_bridge/bodies.py
   polyell/yade_bridge/cli.py
   polyell/yade_bridge/deposition.py
+  polyell/yade_bridge/distributed.py
   polyell/yade_bridge/frames.py
   polyell/yade_bridge/native.py
   polyell/yade_bridge/plugin.py

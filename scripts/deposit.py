@@ -4,6 +4,7 @@
     yade -n -x scripts/deposit.py [--shape prolate] [--n 50] [--seed 1] [--out DIR] ...
     yade -n -x scripts/deposit.py --from MC_DIR      (settle an mc_relax.py packing)
     yade -n -x scripts/deposit.py --engine yade      (YADE's own engines, same particles)
+    mpiexec -n 3 yade -n -x scripts/deposit.py --engine yade ...   (distributed: yade.mpy)
 
 --engine polyell (default): polyell's C++ DemScene (Hertz-Mindlin, exact poly-ellipsoid
 contacts) on the PolyEllipsoid bodies of O.bodies in the plugin's PolyEllipsoidDeposition
@@ -12,6 +13,9 @@ PolyEllipsoid bodies with the polyell plugin's functors, every shape; --law poly
 Hertz-Mindlin as polyell's engine, stiffness following the local curvature) or yade (YADE's
 Ip2_FrictMat_FrictMat_MindlinPhys + Law2_ScGeom_MindlinPhys_Mindlin, stiffness fixed at
 first contact).
+Launched under mpiexec (N >= 2 ranks), --engine yade runs distributed with YADE's yade.mpy
+(polyell.yade_bridge.distributed: rank 0 the master holding the walls, N - 1 workers the
+particles in vertical slabs); rank 0 writes the outputs, summary.json's mpi_ranks says N.
 Particles start at rest without overlap in a column (the same placement for both engines);
 the run stops at rest (max speed and unbalanced force below their limits) or at the step cap.
 Outputs go to --out DIR (see polyell.yade_bridge.cli). Exit status: 0 done, 1 error, 2 bad
@@ -129,9 +133,13 @@ def main(argv):
 
     import polyell.yade as pe
     from polyell import runs
-    from polyell.yade_bridge import cli, native
+    from polyell.yade_bridge import cli, distributed, native
 
     args = options(argv)
+    ranks, mpi = distributed.launched_ranks(), None
+    if ranks > 1 and args.engine != "yade":
+        raise ValueError(f"launched on {ranks} MPI ranks: the distributed deposition is YADE's "
+                         "loop, give --engine yade (polyell's engine runs in one process)")
     O = wrapper.Omega()
     t_start = time.perf_counter()
     params = recorded(args, PARAMETERS)
@@ -167,6 +175,7 @@ def main(argv):
                            "container_lo": container[0], "container_hi": container[1],
                            "parameters": params},
             checkpoint_every=args.checkpoint_every, vtk_every=args.vtk_every,
+            vtk_options=cli.vtk_options(args),
             engine_state=lambda: d.engine.saveState() if d.steps else None).install()
         cli.install_signal_handlers()
         t_run = time.perf_counter()
@@ -186,18 +195,27 @@ def main(argv):
                                max_speed=args.max_speed, unbalanced_force=args.unbalanced_force,
                                moving_fraction=args.moving_fraction,
                                max_iterations=args.max_steps, quiet=args.quiet)
-        cli.install_signal_handlers()
         t_run = time.perf_counter()
-        O.run()
-        O.wait()
+        if ranks > 1:  # launched under mpiexec: yade.mpy runs it, everything merged on rank 0
+            mpi = distributed.run(sc, args.max_steps, quiet=args.quiet)
+            if mpi["rank"] != 0:
+                distributed.finalize()
+                return
+        else:
+            cli.install_signal_handlers()
+            O.run()
+            O.wait()
         t_measure = time.perf_counter()
         reason = sc.stop_reason or "paused"
         pos, ori, vel, ang = sc.state()
         contacts = sc.contacts()
         steps = int(O.iter)
         history = None
-        extra = {"dt": float(O.dt), "bodies": "PolyEllipsoid", "law": sc.law}
-    if cli.install_signal_handlers.received:
+        extra = {"dt": float(O.dt), "bodies": "PolyEllipsoid", "law": sc.law,
+                 "peak_memory_bytes": distributed.peak_memory()}
+        if mpi:
+            extra["mpi"] = mpi
+    if getattr(cli.install_signal_handlers, "received", None):
         reason = "interrupted"
 
     lo, hi = (np.asarray(v, float) for v in container)
@@ -207,7 +225,7 @@ def main(argv):
     z, z_info, _ = runs.coordination(run, source=f"contacts of the {args.engine} DEM engine (overlap > 0)")
     summary = {
         "method": "dem_deposition", "shape": shape, "n": int(len(a)), "seed": args.seed,
-        "engine": args.engine, "start": note,
+        "engine": args.engine, "start": note, "mpi_ranks": ranks,
         "packing_fraction": phi.value, "packing_fraction_error": phi.error,
         "packing_fraction_definition": phi.definition,
         "coordination_number": z, "coordination": z_info,
@@ -221,10 +239,13 @@ def main(argv):
     }
     cli.write_outputs(args.out, semi_axes=a, positions=pos, orientations=ori, velocities=vel,
                       angular_velocities=ang, contacts=contacts, summary=summary,
-                      container=container, vtk=not args.no_vtk, history=history)
+                      container=container, vtk=not args.no_vtk,
+                      vtk_options=cli.vtk_options(args), history=history)
     if not args.quiet:
         print(f"[polyell] {reason}: phi = {phi.value}, Z = {z:.3f}, steps = {steps}, "
               f"outputs in {os.path.abspath(args.out)}", flush=True)
+    if mpi:
+        distributed.finalize()
     if reason == "interrupted":
         sys.exit(128 + int(cli.install_signal_handlers.received))
 

@@ -93,7 +93,7 @@ def main(argv):
         extra=lambda: {"method": "monte_carlo", "box_lo": r.box()[0], "box_size": r.box()[1],
                        "parameters": params},
         checkpoint_every=args.checkpoint_every, vtk_every=args.vtk_every,
-        engine_state=engine_state).install()
+        vtk_options=cli.vtk_options(args), engine_state=engine_state).install()
     cli.install_signal_handlers()
     t_run = time.perf_counter()
     reason = r.run(max(1, args.max_steps - steps_before - r.steps))
@@ -128,6 +128,7 @@ def main(argv):
     }
     cli.write_outputs(args.out, semi_axes=r.semi_axes, positions=pos, orientations=ori,
                       contacts=contacts, summary=summary, container=container, vtk=not args.no_vtk,
+                      vtk_options=cli.vtk_options(args),
                       history=r.history.rows)
     if not args.quiet:
         print(f"[polyell] {reason}: phi = {phi.value}, Z = {z:.3f}, steps = {summary['steps']}, "

@@ -14,6 +14,7 @@
 
 #include <array>
 #include <atomic>
+#include <cmath>
 #include <mutex>
 #include <unordered_map>
 
@@ -122,6 +123,13 @@ public:
 		kernelNormal      = Vector3r(c.normal.x, c.normal.y, c.normal.z);
 		kernelNormalValid = c.valid;
 	}
+	/// ScGeom does not save penetrationDepth (noSave): keep it in savedDepth, so a contact read
+	/// back (O.load, yade.mpy moving it between ranks) has its depth before the next step.
+	void preSave(PolyEllipsoidGeom&) { savedDepth = penetrationDepth; }
+	void postLoad(PolyEllipsoidGeom&)
+	{
+		if (!std::isnan(savedDepth)) penetrationDepth = savedDepth;
+	}
 	virtual ~PolyEllipsoidGeom();
 	// clang-format off
 	YADE_CLASS_BASE_DOC_ATTRS_CTOR(PolyEllipsoidGeom,ScGeom,"Geometry of a contact of a :yref:`PolyEllipsoid` with a PolyEllipsoid, :yref:`Sphere`, :yref:`Wall` or :yref:`Facet`. As :yref:`ScGeom` (normal from body 1 to body 2, :yref:`penetrationDepth<ScGeom.penetrationDepth>` the depth of the common-normal contact, :yref:`contactPoint<GenericSpheresContact.contactPoint>` midway between the two surface points), with :yref:`radius1<GenericSpheresContact.refR1>` and :yref:`radius2<GenericSpheresContact.refR2>` the Gaussian radii of curvature $\\sqrt{\\rho_1 \\rho_2}$ of the surfaces at the contact, updated every step (a wall's or facet's radius follows the functor's ``hertzian`` convention). It also keeps the contact normal of the last query (the warm start of the next) and, for bodies apart, whether that normal still separates them (a certificate: $h_1(n) + h_2(-n) < 0$ for support functions $h$) so near pairs cost two support evaluations instead of a search.",
@@ -130,6 +138,7 @@ public:
 		((Real,separation,0,Attr::readonly,"Distance between the surfaces at the last query when apart [m] (0 in contact)."))
 		((int,kernelIterations,0,(Attr::readonly|Attr::noSave),"Newton iterations of the last query (0: answered by the certificate)."))
 		((bool,converged,true,(Attr::readonly|Attr::noSave),"Whether the last query converged (else its best estimate is used)."))
+		((Real,savedDepth,NaN,Attr::hidden,":yref:`penetrationDepth<ScGeom.penetrationDepth>` as saved (ScGeom does not save it), restored on load."))
 		,
 		/*ctor*/ createIndex();
 	);

@@ -144,5 +144,11 @@ def outputs(steps: str, note: str = "") -> tuple:
         Parameter("vtk_every", 0, "steps", f"{steps} steps between VTK snapshots in DIR/vtk (0: "
                   f"final state only{extra})", non_negative(int)),
         Parameter("no_vtk", False, "", "skip the final VTK files", flag=True),
+        Parameter("vtk_resolution", 8, "", "latitude bands of each particle's VTK surface mesh "
+                  "(2 r^2 - 2 r + 2 points, 4 r (r - 1) triangles a particle)",
+                  checked(int, lambda v: 2 <= v <= 256, "in [2, 256]")),
+        Parameter("vtk_compressor", "zlib", "", "compression of the VTK XML files: zlib (every "
+                  "ParaView), lzma (ParaView >= 5.6, smaller, slower) or none",
+                  choices=("zlib", "lzma", "none")),
         Parameter("quiet", False, "", "no progress lines", flag=True),
     )

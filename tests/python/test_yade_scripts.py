@@ -94,7 +94,7 @@ def test_mc_relax_outputs(mc_dir):
                / np.prod(size)) < 1e-9
     c = io.read_contacts(mc_dir / "contacts.csv")
     assert len(c["i"]) > 0 and np.all(c["depth"] < 0.05)
-    for f in ("particles.vtk", "scene.yade.gz", "checkpoint/packing.csv", "checkpoint/state.json"):
+    for f in ("particles.vtp", "scene.yade.gz", "checkpoint/packing.csv", "checkpoint/state.json"):
         assert (mc_dir / f).exists(), f
 
 

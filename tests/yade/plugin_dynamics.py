@@ -12,7 +12,7 @@
 - a needle turning in place touches a sphere its box did not reach when the collider last ran;
 - the same prolate in polyell's DemScene and in YADE's loop agrees to the discretisation error;
 - O.save / O.load mid-run: the loaded scene holds the PolyEllipsoid bodies, geometries (warm
-  starts) and contact springs, and goes on as the original run does.
+  starts, depths) and contact springs, and goes on as the original run does.
 """
 import math
 import os
@@ -187,6 +187,7 @@ O.run(3000, True)
 path = os.path.join(tempfile.mkdtemp(), "scene.yade.gz")
 O.save(path)
 springs = {(i.id1, i.id2): np.array(i.phys.shearSpring) for i in O.interactions if i.isReal}
+depths = {(i.id1, i.id2): i.geom.penetrationDepth for i in O.interactions if i.isReal}
 O.run(500, True)
 after = np.array([list(bb.state.pos) for bb in O.bodies])
 O.load(path)
@@ -198,6 +199,9 @@ loaded = {(i.id1, i.id2): np.array(i.phys.shearSpring) for i in O.interactions i
 t.check(len(springs) > 3 and springs.keys() == loaded.keys()
         and all(np.array_equal(springs[kk], loaded[kk]) for kk in springs),
         f"O.load: {len(springs)} contacts with their springs")
+loaded = {(i.id1, i.id2): i.geom.penetrationDepth for i in O.interactions if i.isReal}
+t.check(loaded == depths and all(d > 0 for d in depths.values()),
+        "O.load: the contacts' depths kept (ScGeom does not save them; PolyEllipsoidGeom does)")
 pairs = [i for i in O.interactions if i.isReal and isinstance(O.bodies[i.id1].shape, wrapper.PolyEllipsoid)]
 t.check(len(pairs) > 0 and all(i.geom.kernelNormalValid for i in pairs),
         f"O.load: warm starts kept ({len(pairs)} particle pairs)")

@@ -8,12 +8,15 @@ Output folder DIR:
     summary.json     method, shape, n, seed, engine, packing_fraction (+ definition),
                      coordination_number (+ definition), steps, wall_seconds, stop_reason,
                      parameters, ...
-    particles.vtk    surface meshes of the final state (legacy VTK, binary; ParaView)
-    container.vtk    the walls (when there are walls)
+    particles.vtp    surface meshes of the final state with the per-particle fields
+                     (polyell.vtkfiles: VTK XML PolyData, binary, compressed; ParaView)
+    centers.vtp      one vertex a particle: the same fields and its orientation (to glyph)
+    container.vtp    the walls (when there are walls)
     history.csv      the monitor's rows: energies (DEM) or overlap (MC) per iteration
     scene.yade.gz    O.save() of the final YADE scene
     checkpoint/      packing.csv + state.json, refreshed every --checkpoint-every steps
-    vtk/             particles_<step>.vtk every --vtk-every steps (a ParaView time series)
+    vtk/             particles_<step>.vtp every --vtk-every steps and particles.pvd, the
+                     time series ParaView opens
 """
 from __future__ import annotations
 
@@ -26,7 +29,7 @@ import sys
 
 import numpy as np
 
-from polyell import io
+from polyell import io, vtkfiles
 
 __all__ = ["PeriodicOutputs", "load_checkpoint", "run_main", "save_state",
            "write_checkpoint", "write_history", "write_outputs"]
@@ -94,11 +97,33 @@ def save_state(path) -> None:
     os.replace(tmp, path)
 
 
+def _compressor(name):
+    return None if name in (None, "none") else name
+
+
+def vtk_particles(path, semi_axes, positions, orientations, velocities=None, contacts=None, *,
+                  resolution: int = 8, compressor: str = "zlib") -> int:
+    """particles.vtp: the meshes with vtkfiles.particle_fields (speed when there are
+    velocities; coordination and mean contact force when there are contacts); returns its
+    bytes."""
+    fields = vtkfiles.particle_fields(semi_axes, orientations, velocities, contacts)
+    return vtkfiles.write_particles(path, semi_axes, positions, orientations, fields,
+                                    resolution=resolution, compressor=_compressor(compressor))
+
+
+def vtk_options(args) -> dict:
+    """vtk_particles' keywords from a script's --vtk-resolution / --vtk-compressor."""
+    return {"resolution": int(args.vtk_resolution), "compressor": args.vtk_compressor}
+
+
 def write_outputs(out, *, semi_axes, positions, orientations, velocities=None,
                   angular_velocities=None, contacts=None, summary: dict, container=None,
-                  vtk: bool = True, yade_state: bool = True, history=None) -> list[str]:
+                  vtk: bool = True, yade_state: bool = True, history=None,
+                  vtk_options: dict | None = None) -> list[str]:
     """Write the output folder; returns the file names written. The summary goes last, so its
-    presence means the rest is complete. history: the run's monitor rows (history.csv)."""
+    presence means the rest is complete. history: the run's monitor rows (history.csv).
+    vtk_options: vtk_particles' resolution and compressor (the scripts' --vtk-* options); the
+    particles file's size goes into the summary ("vtk_bytes")."""
     os.makedirs(out, exist_ok=True)
     written = []
     io.write_packing(os.path.join(out, "packing.csv"), semi_axes, positions, orientations,
@@ -107,22 +132,27 @@ def write_outputs(out, *, semi_axes, positions, orientations, velocities=None,
     if contacts is not None:
         io.write_contacts(os.path.join(out, "contacts.csv"), contacts)
         written.append("contacts.csv")
+    summary = dict(summary)
     if vtk:
-        speed = (np.linalg.norm(velocities, axis=1) if velocities is not None
-                 else np.zeros(len(semi_axes)))
-        io.write_vtk_particles(os.path.join(out, "particles.vtk"), semi_axes, positions,
-                               orientations, cell_data={"speed": speed})
-        written.append("particles.vtk")
+        opts = dict(vtk_options or {})
+        fields = vtkfiles.particle_fields(semi_axes, orientations, velocities, contacts)
+        comp = _compressor(opts.get("compressor", "zlib"))
+        summary["vtk_bytes"] = vtkfiles.write_particles(
+            os.path.join(out, "particles.vtp"), semi_axes, positions, orientations, fields,
+            resolution=opts.get("resolution", 8), compressor=comp)
+        vtkfiles.write_centers(os.path.join(out, "centers.vtp"), positions, orientations, fields,
+                               compressor=comp)
+        written += ["particles.vtp", "centers.vtp"]
         if container is not None:
-            io.write_vtk_box(os.path.join(out, "container.vtk"), container[0], container[1])
-            written.append("container.vtk")
+            vtkfiles.write_box(os.path.join(out, "container.vtp"), container[0], container[1],
+                               compressor=comp)
+            written.append("container.vtp")
     if history:
         write_history(os.path.join(out, "history.csv"), history)
         written.append("history.csv")
     if yade_state:
         save_state(os.path.join(out, "scene.yade.gz"))
         written.append("scene.yade.gz")
-    summary = dict(summary)
     summary["files"] = written + ["summary.json"]
     io.write_summary(os.path.join(out, "summary.json"), summary)
     return summary["files"]
@@ -196,9 +226,11 @@ class PeriodicOutputs:
     """
 
     def __init__(self, out, steps, state, extra, checkpoint_every: int, vtk_every: int,
-                 engine_state=None):
+                 engine_state=None, vtk_options: dict | None = None):
         self.out, self.steps, self.state, self.extra = out, steps, state, extra
         self.engine_state = engine_state
+        self.vtk_options = dict(vtk_options or {})
+        self.series: list[tuple[int, str]] = []
         self.checkpoint_every, self.vtk_every = int(checkpoint_every), int(vtk_every)
         self._last_ck = self._last_vtk = steps()
         self.snapshots = 0
@@ -225,10 +257,22 @@ class PeriodicOutputs:
         if self.vtk_every and steps - self._last_vtk >= self.vtk_every:
             self._last_vtk = steps
             a, x, q, v, _ = self.state()
-            speed = np.linalg.norm(v, axis=1) if v is not None else np.zeros(len(a))
-            io.write_vtk_particles(os.path.join(self.out, "vtk", f"particles_{steps:09d}.vtk"),
-                                   a, x, q, cell_data={"speed": speed})
+            name = f"particles_{steps:09d}.vtp"
+            vtk_particles(os.path.join(self.out, "vtk", name), a, x, q, v, **self.vtk_options)
+            self.series.append((steps, name))
+            vtkfiles.write_collection(os.path.join(self.out, "vtk", "particles.pvd"), self._entries())
             self.snapshots += 1
+
+    def _entries(self):
+        """The .pvd's entries: the snapshots of this run and, after --resume, those already in
+        DIR/vtk from before (files named particles_<step>.vtp)."""
+        folder = os.path.join(self.out, "vtk")
+        found = {}
+        for f in os.listdir(folder):
+            if f.startswith("particles_") and f.endswith(".vtp") and f[10:-4].isdigit():
+                found[int(f[10:-4])] = f
+        found.update(dict(self.series))
+        return sorted(found.items())
 
 
 def load_checkpoint(folder, method: str):

@@ -32,7 +32,7 @@ import numpy as np
 
 from polyell.yade_bridge import frames
 
-__all__ = ["NativeScene", "REPRESENTATIONS", "deposition"]
+__all__ = ["NativeScene", "REPRESENTATIONS", "deposition", "unbalanced_sums"]
 
 REPRESENTATIONS = ("polyell", "yade-sphere", "level-set")
 
@@ -60,9 +60,18 @@ class NativeScene:
         self.wall_seconds = 0.0
         self._t0 = None
         self._last_print = 0.0
+        self.comm, self.rank = None, 0
+
+    def distribute(self, comm, rank: int) -> None:
+        """Make check() collective over the MPI communicator `comm` (None: one process again);
+        this process is `rank` (yade.mpy: 0 the master, without particles)."""
+        self.comm, self.rank = comm, int(rank)
 
     def check(self) -> None:
-        """PyRunner body: stop at rest or at the iteration cap; progress line."""
+        """PyRunner body: stop at rest or at the iteration cap; progress line. Under MPI
+        (distribute()) every rank runs it at the same iteration: the particles' speeds and
+        masses are gathered from their owners, the unbalanced force summed over the ranks, and
+        every rank takes the same decision."""
         from yade import utils, wrapper  # noqa: PLC0415
 
         O = wrapper.Omega()
@@ -70,23 +79,46 @@ class NativeScene:
         if self._t0 is None:
             self._t0 = self._last_print = now
         self.wall_seconds = now - self._t0
-        speeds = [b.state.vel.norm() for b in (O.bodies[int(i)] for i in self.body_ids)]
+        comm = self.comm
+        if comm is None:
+            bodies = [O.bodies[int(i)] for i in self.body_ids]
+            unb = utils.unbalancedForce()
+            contacts = O.interactions.countReal() > 0
+        else:
+            bodies = self.owned_bodies()
+            sums = comm.allreduce(np.asarray(unbalanced_sums(O, bodies, self.rank)), op=_mpi_sum())
+            unb = sums[0] / sums[1] / (sums[2] / sums[3]) if sums[1] and sums[3] else float("nan")
+            contacts = sums[3] > 0
+        speeds = [b.state.vel.norm() for b in bodies]
+        masses = [b.state.mass for b in bodies] if self.rest.moving_by_mass else None
+        if comm is not None:
+            parts = comm.allgather((speeds, masses))
+            speeds = [v for p in parts for v in p[0]]
+            masses = [m for p in parts for m in p[1]] if self.rest.moving_by_mass else None
         vmax = max(speeds, default=0.0)
-        unb = utils.unbalancedForce()
-        if not self.quiet and now - self._last_print > 5.0:
+        if not self.quiet and now - self._last_print > 5.0 and self.rank == 0:
             self._last_print = now
             print(f"[polyell/yade] iter {O.iter}  t={O.time:.4g} s  max|v|={vmax:.3g} m/s  "
                   f"unbalanced={unb:.3g}  wall {self.wall_seconds:.1f} s", flush=True)
         # polyell.RestCriterion's rule (DemScene::run_to_rest's, in C++), on YADE's own loop
-        masses = ([O.bodies[int(i)].state.mass for i in self.body_ids] if self.rest.moving_by_mass
-                  else None)
-        if self.rest.at_rest(speeds, unb, self.max_speed, contacts=O.interactions.countReal() > 0,
-                             masses=masses):
+        if self.rest.at_rest(speeds, unb, self.max_speed, contacts=contacts, masses=masses):
             self.stop_reason = "rest"
         elif O.iter >= self.max_iterations:
             self.stop_reason = "step_cap"
         if self.stop_reason:
             O.pause()
+
+    def owned_bodies(self) -> list:
+        """The particles this rank integrates (all of them in one process)."""
+        from yade import wrapper  # noqa: PLC0415
+
+        O = wrapper.Omega()
+        out = []
+        for i in self.body_ids:
+            b = O.bodies[int(i)]
+            if b is not None and b.subdomain == self.rank:
+                out.append(b)
+        return out
 
     def state(self):
         """(centroids, q_shape, velocities, angular velocities) from O.bodies."""
@@ -129,6 +161,42 @@ class NativeScene:
                 "point": np.array([r[2] for r in rows]).reshape(k, 3),
                 "normal": np.array([r[3] for r in rows]).reshape(k, 3),
                 "depth": np.array([r[4] for r in rows]), "force": np.array([r[5] for r in rows]).reshape(k, 3)}
+
+
+def _mpi_sum():
+    from mpi4py import MPI  # noqa: PLC0415
+
+    return MPI.SUM
+
+
+def unbalanced_sums(O, bodies, rank: int = 0) -> tuple[float, int, float, int]:
+    """The four sums of YADE's utils.unbalancedForce() (Shop::unbalancedForce: the mean
+    |force + m g| of the dynamic bodies over the mean |normal + shear force| of the real
+    interactions) for the particles `bodies` and the real interactions this rank counts: those
+    whose lower-id body (a particle: walls come after them) it owns, so that a pair across two
+    subdomains, held by both, counts once. (sum |F|, bodies, sum |f|, interactions)."""
+    g = np.zeros(3)
+    for e in O.engines:
+        if type(e).__name__ == "NewtonIntegrator":
+            g = np.asarray(e.gravity, float)
+    sum_f = 0.0
+    nb = 0
+    for b in bodies:
+        if b.dynamic:
+            sum_f += float(np.linalg.norm(np.asarray(O.forces.f(b.id), float) + b.state.mass * g))
+            nb += 1
+    sum_c = 0.0
+    nc = 0
+    for it in O.interactions:
+        if not it.isReal:
+            continue
+        owner = O.bodies[min(it.id1, it.id2)]
+        if owner is None or owner.subdomain != rank:
+            continue
+        sum_c += float(np.linalg.norm(np.asarray(it.phys.normalForce, float)
+                                      + np.asarray(it.phys.shearForce, float)))
+        nc += 1
+    return sum_f, nb, sum_c, nc
 
 
 _current: NativeScene | None = None

@@ -84,8 +84,8 @@ def engines(*, gravity=(0.0, 0.0, -9.81), damping: float = 0.0, law: str = "poly
             rolling_damping: float | None = None, verlet_dist: float | None = None,
             rotation_allowance: float | None = None, hertzian: bool = True,
             kernel_tolerance: float | None = None):
-    """The standard O.engines of a PolyEllipsoid scene: ForceResetter, InsertionSortCollider,
-    InteractionLoop, NewtonIntegrator.
+    """The standard O.engines of a PolyEllipsoid scene: ForceResetter, InsertionSortCollider
+    (label "collider", the name yade.mpy calls), InteractionLoop, NewtonIntegrator.
 
     law: "polyell" (Ip2_FrictMat_FrictMat_PolyellMindlinPhys + Law2_ScGeom_PolyellMindlinPhys_
     Mindlin: Hertz-Mindlin following the local curvature, polyell's engine's law) or "yade"
@@ -145,7 +145,7 @@ def engines(*, gravity=(0.0, 0.0, -9.81), damping: float = 0.0, law: str = "poly
     return [
         w.ForceResetter(),
         w.InsertionSortCollider([bo1, w.Bo1_Sphere_Aabb(), w.Bo1_Wall_Aabb(), w.Bo1_Facet_Aabb()],
-                                verletDist=float(verlet_dist)),
+                                verletDist=float(verlet_dist), label="collider"),
         w.InteractionLoop(geoms, [ip2], [law2]),
         w.NewtonIntegrator(gravity=tuple(map(float, g)), damping=float(damping)),
     ]

@@ -1,0 +1,153 @@
+# SPDX-License-Identifier: MIT
+"""A YADE-loop deposition (polyell.yade_bridge.native) distributed over MPI ranks by YADE's own
+yade.mpy: `mpiexec -n N yade -n -x scripts/deposit.py --engine yade ...`.
+
+How yade.mpy splits the scene (YADE 2023.02a, py/yade/mpy.py): rank 0, the master, keeps the
+walls (subdomain 0) and no particles; each worker k = 1..N-1 integrates the bodies with
+``b.subdomain == k`` and holds copies of the others' bodies whose boxes meet its subdomain's
+(the union of its bodies' Aabbs), their states exchanged after every step. A pair across two
+subdomains is computed on both workers, each applying the force on its own body (our geometry
+and law are functions of the two states and the pair's own history, so both see the same
+contact); forces on the walls are summed on the master. Bodies travel between ranks through
+YADE's serialization (PolyEllipsoid, its Aabb and geometry, the PolyellMindlin physics are
+all registered classes).
+
+What it takes here (each measured: without it the run is wrong or hangs):
+- the collider labelled "collider" (mpy calls the global name; polyell.yade.engines() does),
+  its verletDist positive and absolute (mpy copies it before the collider could resolve a
+  negative one from Sphere radii, which PolyEllipsoid scenes have none of: engines() sets it);
+- every material in O.materials (the merge looks bodies' materials up there);
+- the same dt on every rank (polyell.yade.time_step() of the same bodies);
+- the rest check collective (NativeScene.check with a communicator: the master holds no
+  particle, a check on it alone would stop it alone and leave the workers waiting);
+- subdomains that the bodies stay in: vertical slabs along the container's longer horizontal
+  side, split at the quantiles of the particles' centroids, so each worker gets 1/(N-1) of them
+  and a falling grain stays in its slab (mpy's own bisection cuts the tall column along z, and
+  its bodies would fall out of their subdomains' boxes);
+- after the merge on rank 0 (mpy.mergeScene: every body and interaction back), the Subdomain
+  bodies erased and every body's subdomain set to 0, so the saved scene runs on in one process.
+"""
+from __future__ import annotations
+
+import os
+import time
+
+import numpy as np
+
+__all__ = ["abort", "assign_subdomains", "finalize", "launched_ranks", "peak_memory", "run"]
+
+# What the MPI launchers export (Open MPI, MPICH/Hydra and PMIx, Slurm's srun).
+_SIZE_VARIABLES = ("OMPI_COMM_WORLD_SIZE", "PMI_SIZE", "PMIX_SIZE", "SLURM_NTASKS")
+
+
+def launched_ranks(environ=None) -> int:
+    """The number of MPI ranks this process was launched with (1 outside mpiexec)."""
+    env = os.environ if environ is None else environ
+    for name in _SIZE_VARIABLES[:3]:  # SLURM_NTASKS is set in a whole allocation: only with srun
+        if env.get(name):
+            return int(env[name])
+    if env.get("SLURM_STEP_ID") and env.get("SLURM_NTASKS"):
+        return int(env["SLURM_NTASKS"])
+    return 1
+
+
+def assign_subdomains(positions, workers: int, axis: int) -> np.ndarray:
+    """Subdomain 1..workers of each particle: slabs along `axis` at the quantiles of the
+    centroids (equal counts, ties by index)."""
+    x = np.asarray(positions, float)[:, axis]
+    order = np.argsort(x, kind="stable")
+    out = np.empty(len(x), np.int64)
+    out[order] = 1 + (np.arange(len(x)) * workers) // max(len(x), 1)
+    return out
+
+
+def run(scene, max_iterations: int, quiet: bool = False) -> dict:
+    """Run the NativeScene `scene` (built identically on every rank) distributed with yade.mpy
+    until its rest check or the iteration cap stops it, then merge everything on rank 0.
+    Returns {"rank", "ranks", "axis", "particles_per_worker" and, on rank 0, per rank:
+    "seconds" (the run's wall time), "communication_seconds" (in yade.mpy's MPI calls, its
+    timing_comm), "peak_memory_bytes"}; on rank 0, O.bodies / O.interactions hold the whole merged
+    scene after it, as in a one-process run."""
+    from yade import mpy as mp  # noqa: PLC0415  (configures from MPI.COMM_WORLD on import)
+    from yade import wrapper  # noqa: PLC0415
+
+    O = wrapper.Omega()
+    ranks, rank = int(mp.numThreads), int(mp.rank)
+    if ranks < 2:
+        raise RuntimeError("distributed.run needs at least 2 MPI ranks (a master and a worker)")
+    workers = ranks - 1
+    if workers > len(scene.body_ids):
+        raise ValueError(f"{ranks} MPI ranks give {workers} workers for {len(scene.body_ids)} "
+                         "particles: use fewer ranks")
+    mp.VERBOSE_OUTPUT = False
+    mp.ACCUMULATE_FORCES = True  # wall forces summed on the master (the floor's load)
+    mp.MAX_RANK_OUTPUT = 0
+    lo, hi = (np.asarray(v, float) for v in scene.container)
+    axis = int(np.argmax((hi - lo)[:2]))
+    pos, _, _, _ = scene.state()
+    sub = assign_subdomains(pos, workers, axis)
+    for k, i in enumerate(scene.body_ids):
+        O.bodies[int(i)].subdomain = int(sub[k])
+    scene.distribute(mp.comm, rank)
+    t0 = time.perf_counter()
+    mp.timing_comm.clear()
+    try:
+        mp.mpirun(max(1, int(max_iterations) - int(O.iter)), withMerge=True)
+    except Exception as e:  # noqa: BLE001  (one rank failing alone would leave the rest waiting)
+        print(f"[polyell/mpi] rank {rank}: {type(e).__name__}: {e}", flush=True)
+        abort(1)
+    seconds = time.perf_counter() - t0
+    comm_s = sum(v[1] for v in mp.timing_comm.timings.values())
+    stats = mp.comm.gather((seconds, comm_s, peak_memory()), root=0)
+    mp.comm.barrier()
+    scene.distribute(None, 0)
+    out = {"rank": rank, "ranks": ranks, "axis": "xy"[axis],
+           "particles_per_worker": np.bincount(sub, minlength=ranks)[1:].tolist()}
+    if rank == 0:
+        _single_process_scene(O)
+        out["seconds"] = [s[0] for s in stats]
+        out["communication_seconds"] = [s[1] for s in stats]
+        out["peak_memory_bytes"] = [s[2] for s in stats]
+        if not quiet:
+            share = [c / s if s > 0 else 0.0 for s, c, _ in stats]
+            print(f"[polyell/mpi] {ranks} ranks, {O.iter} iterations in {seconds:.1f} s; "
+                  f"communication share per rank {', '.join(f'{x:.0%}' for x in share)}",
+                  flush=True)
+    return out
+
+
+def peak_memory() -> int | None:
+    """This process's peak resident memory (bytes; Linux VmHWM), None where unknown."""
+    try:
+        with open("/proc/self/status") as f:
+            for line in f:
+                if line.startswith("VmHWM:"):
+                    return int(line.split()[1]) * 1024
+    except OSError:
+        pass
+    return None
+
+
+def _single_process_scene(O) -> None:
+    """The merged scene as a one-process one: no Subdomain bodies, every body in subdomain 0."""
+    for b in list(O.bodies):
+        if b is not None and b.isSubdomain:
+            O.bodies.erase(b.id)
+    for b in O.bodies:
+        if b is not None:
+            b.subdomain = 0
+    O._sceneObj.subdomain = 0
+
+
+def finalize() -> None:
+    """MPI_Finalize (every rank, at the end of the script)."""
+    from yade import mpy as mp  # noqa: PLC0415
+
+    mp.MPI.Finalize()
+
+
+def abort(code: int = 1) -> None:
+    """Stop every rank (an error on one would leave the others waiting in a collective)."""
+    from yade import mpy as mp  # noqa: PLC0415
+
+    mp.comm.Abort(code)
