@@ -69,9 +69,11 @@ def deposit(start_dir: str, out: str, steps: int, ranks: int) -> dict:
            "z": s["coordination_number"], "stop_reason": s["stop_reason"]}
     if ranks > 1:
         m = e["mpi"]
-        row["communication_share"] = [c / w for c, w in zip(m["communication_seconds"], m["seconds"])]
+        row["communication_share"] = [c / w for c, w in zip(m["communication_seconds"], m["steps_seconds"])]
         row["peak_memory_bytes"] = m["peak_memory_bytes"]
         row["particles_per_worker"] = m["particles_per_worker"]
+        row.update(split_s=m["split_seconds"][0], merge_s=m["merge_seconds"][0],
+                   steady_per_step_ms=1e3 * m["steps_seconds"][0] / m["timed_steps"])
     else:
         row["peak_memory_bytes"] = [e.get("peak_memory_bytes")]
     return row
@@ -99,17 +101,23 @@ def main() -> None:
             print(json.dumps(row), flush=True)
     for r in rows:
         base = next(b for b in rows if b["n"] == r["n"] and b["ranks"] == 1)
+        r.setdefault("steady_per_step_ms", r["per_step_ms"])
         r["speedup"] = base["run_s"] / r["run_s"]
+        r["steady_speedup"] = base["steady_per_step_ms"] / r["steady_per_step_ms"]
     with atomic_write(os.path.join(args.out, "mpi.json")) as f:
         json.dump({"rows": rows, "cpus": os.cpu_count()}, f, indent=1)
-    lines = ["| n | ranks (workers) | steps | run s | ms / step | speed-up | communication share "
-             "per rank | peak MB per rank | phi | Z |", "|---|---|---|---|---|---|---|---|---|---|"]
+    lines = ["| n | ranks (workers) | steps | run s | split s | merge s | ms / step (steps) | "
+             "speed-up: steps / run | communication share of the steps per rank | peak MB per "
+             "rank | phi | Z |", "|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for r in rows:
         share = ", ".join(f"{x:.0%}" for x in r.get("communication_share", [])) or "-"
         mem = ", ".join(f"{(m or 0) / 2**20:.0f}" for m in r["peak_memory_bytes"])
+        split = f"{r['split_s']:.1f}" if "split_s" in r else "-"
+        merge = f"{r['merge_s']:.1f}" if "merge_s" in r else "-"
         lines.append(f"| {r['n']} | {r['ranks']} ({max(r['ranks'] - 1, 1)}) | {r['steps']} | "
-                     f"{r['run_s']:.1f} | {r['per_step_ms']:.2f} | {r['speedup']:.2f} | {share} | "
-                     f"{mem} | {r['phi']:.4f} | {r['z']:.2f} |")
+                     f"{r['run_s']:.1f} | {split} | {merge} | {r['steady_per_step_ms']:.2f} | "
+                     f"{r['steady_speedup']:.2f} / {r['speedup']:.2f} | {share} | {mem} | "
+                     f"{r['phi']:.4f} | {r['z']:.2f} |")
     with atomic_write(os.path.join(args.out, "mpi.md")) as f:
         f.write("\n".join(lines) + "\n")
     print("\n".join(lines))

@@ -60,8 +60,9 @@ def test_distributed_packing_is_complete(runs):
     assert one["mpi_ranks"] == 1 and three["mpi_ranks"] == 3
     mpi = three["engine_details"]["mpi"]
     assert sum(mpi["particles_per_worker"]) == 150 and min(mpi["particles_per_worker"]) == 75
-    assert len(mpi["seconds"]) == 3 and all(0 <= c <= s for c, s in
-                                            zip(mpi["communication_seconds"], mpi["seconds"]))
+    assert len(mpi["steps_seconds"]) == 3 and all(
+        0 <= c <= s for c, s in zip(mpi["communication_seconds"], mpi["steps_seconds"]))
+    assert 0 < mpi["timed_steps"] < three["steps"] and all(m > 0 for m in mpi["peak_memory_bytes"])
     assert three["stop_reason"] == "rest" and one["stop_reason"] == "rest"
     p = io.read_packing(base / "three" / "packing.csv")
     assert p.n == 150 and np.array_equal(p.ids, np.arange(150))
@@ -96,3 +97,7 @@ def test_slabs_and_launch_detection():
     assert distributed.launched_ranks({"PMI_SIZE": "2"}) == 2
     assert distributed.launched_ranks({"SLURM_NTASKS": "8"}) == 1  # an allocation, not srun
     assert distributed.launched_ranks({"SLURM_NTASKS": "8", "SLURM_STEP_ID": "0"}) == 8
+    cores = os.cpu_count()
+    assert distributed.master_nice(3, {"OMPI_COMM_WORLD_LOCAL_SIZE": str(cores + 1)}) == 10
+    assert distributed.master_nice(3, {"OMPI_COMM_WORLD_LOCAL_SIZE": str(cores)}) == 0
+    assert distributed.master_nice(3, {"POLYELL_MPI_MASTER_NICE": "5"}) == 5

@@ -301,6 +301,8 @@ def check_container(semi_axes, positions, orientations, lo, hi, what: str) -> No
 
 def check_overlaps(semi_axes, positions, orientations, max_relative_depth: float, what: str) -> float:
     """Largest pair overlap / (R_i + R_j); ValueError naming the pair beyond the limit."""
+    from scipy.spatial import cKDTree  # noqa: PLC0415
+
     from polyell import PolyEllipsoid, contact  # noqa: PLC0415
 
     a = np.asarray(semi_axes, float)
@@ -310,8 +312,11 @@ def check_overlaps(semi_axes, positions, orientations, max_relative_depth: float
     rb = np.array([s.bounding_radius for s in shapes])
     req = np.array([s.equivalent_radius for s in shapes])
     worst = 0.0
-    d = np.linalg.norm(origin[:, None] - origin[None], axis=2)
-    cand = np.argwhere(np.triu(d < rb[:, None] + rb[None], 1))
+    # Candidate pairs from a k-d tree (within 2 max R_b), not n^2 distances (3 GB at 2e4).
+    pairs = cKDTree(origin).query_pairs(2.0 * float(rb.max(initial=0.0)), output_type="ndarray")
+    near = np.linalg.norm(origin[pairs[:, 0]] - origin[pairs[:, 1]], axis=1) < rb[pairs[:, 0]] + rb[pairs[:, 1]]
+    cand = pairs[near]
+    cand = cand[np.lexsort((cand[:, 1], cand[:, 0]))]  # the first offending pair by index
     for i, j in cand:
         c = contact(shapes[i], origin[i], orientations[i], shapes[j], origin[j], orientations[j])
         if c is None:

@@ -34,7 +34,8 @@ import time
 
 import numpy as np
 
-__all__ = ["abort", "assign_subdomains", "finalize", "launched_ranks", "peak_memory", "run"]
+__all__ = ["abort", "assign_subdomains", "finalize", "launched_ranks", "master_nice", "peak_memory",
+           "run"]
 
 # What the MPI launchers export (Open MPI, MPICH/Hydra and PMIx, Slurm's srun).
 _SIZE_VARIABLES = ("OMPI_COMM_WORLD_SIZE", "PMI_SIZE", "PMIX_SIZE", "SLURM_NTASKS")
@@ -64,9 +65,10 @@ def assign_subdomains(positions, workers: int, axis: int) -> np.ndarray:
 def run(scene, max_iterations: int, quiet: bool = False) -> dict:
     """Run the NativeScene `scene` (built identically on every rank) distributed with yade.mpy
     until its rest check or the iteration cap stops it, then merge everything on rank 0.
-    Returns {"rank", "ranks", "axis", "particles_per_worker" and, on rank 0, per rank:
-    "seconds" (the run's wall time), "communication_seconds" (in yade.mpy's MPI calls, its
-    timing_comm), "peak_memory_bytes"}; on rank 0, O.bodies / O.interactions hold the whole merged
+    Returns {"rank", "ranks", "axis", "particles_per_worker" and, on rank 0, "timed_steps" and
+    per rank: "split_seconds" (yade.mpy's split and the first step), "steps_seconds" (the
+    other steps), "merge_seconds", "communication_seconds" (of the steps' time, in yade.mpy's
+    MPI calls: its timing_comm), "peak_memory_bytes"}; on rank 0, O.bodies / O.interactions hold the whole merged
     scene after it, as in a one-process run."""
     from yade import mpy as mp  # noqa: PLC0415  (configures from MPI.COMM_WORLD on import)
     from yade import wrapper  # noqa: PLC0415
@@ -79,6 +81,8 @@ def run(scene, max_iterations: int, quiet: bool = False) -> dict:
     if workers > len(scene.body_ids):
         raise ValueError(f"{ranks} MPI ranks give {workers} workers for {len(scene.body_ids)} "
                          "particles: use fewer ranks")
+    if rank == 0:
+        os.nice(master_nice(ranks))
     mp.VERBOSE_OUTPUT = False
     mp.ACCUMULATE_FORCES = True  # wall forces summed on the master (the floor's load)
     mp.MAX_RANK_OUTPUT = 0
@@ -89,31 +93,55 @@ def run(scene, max_iterations: int, quiet: bool = False) -> dict:
     for k, i in enumerate(scene.body_ids):
         O.bodies[int(i)].subdomain = int(sub[k])
     scene.distribute(mp.comm, rank)
-    t0 = time.perf_counter()
-    mp.timing_comm.clear()
+    clock = [time.perf_counter()]
     try:
-        mp.mpirun(max(1, int(max_iterations) - int(O.iter)), withMerge=True)
+        mp.mpirun(1)  # the split (rank 0's scene to every rank, bodies erased where not needed)
+        clock.append(time.perf_counter())
+        start_iter = int(O.iter)
+        mp.timing_comm.clear()  # the communication share of the steps, not of the split
+        if scene.stop_reason is None and O.iter < max_iterations:
+            mp.mpirun(int(max_iterations) - int(O.iter))
+        clock.append(time.perf_counter())
+        comm_s = sum(v[1] for v in mp.timing_comm.timings.values())
+        steps = int(O.iter) - start_iter
+        mp.mergeScene()  # every body and interaction back on rank 0
+        clock.append(time.perf_counter())
     except Exception as e:  # noqa: BLE001  (one rank failing alone would leave the rest waiting)
         print(f"[polyell/mpi] rank {rank}: {type(e).__name__}: {e}", flush=True)
         abort(1)
-    seconds = time.perf_counter() - t0
-    comm_s = sum(v[1] for v in mp.timing_comm.timings.values())
-    stats = mp.comm.gather((seconds, comm_s, peak_memory()), root=0)
-    mp.comm.barrier()
+    if scene.stop_reason is None and O.iter >= max_iterations:
+        scene.stop_reason = "step_cap"  # mpirun's count ran out between two rest checks
+    split_s, steps_s, merge_s = np.diff(clock)
+    stats = mp.comm.gather((split_s, steps_s, merge_s, comm_s, peak_memory()), root=0)
     scene.distribute(None, 0)
     out = {"rank": rank, "ranks": ranks, "axis": "xy"[axis],
            "particles_per_worker": np.bincount(sub, minlength=ranks)[1:].tolist()}
     if rank == 0:
         _single_process_scene(O)
-        out["seconds"] = [s[0] for s in stats]
-        out["communication_seconds"] = [s[1] for s in stats]
-        out["peak_memory_bytes"] = [s[2] for s in stats]
+        out["timed_steps"] = steps
+        for k, name in enumerate(("split_seconds", "steps_seconds", "merge_seconds",
+                                  "communication_seconds", "peak_memory_bytes")):
+            out[name] = [s[k] for s in stats]
         if not quiet:
-            share = [c / s if s > 0 else 0.0 for s, c, _ in stats]
-            print(f"[polyell/mpi] {ranks} ranks, {O.iter} iterations in {seconds:.1f} s; "
-                  f"communication share per rank {', '.join(f'{x:.0%}' for x in share)}",
-                  flush=True)
+            share = [s[3] / s[1] if s[1] > 0 else 0.0 for s in stats]
+            print(f"[polyell/mpi] {ranks} ranks: split {split_s:.1f} s, {steps} steps in "
+                  f"{steps_s:.1f} s (communication {', '.join(f'{x:.0%}' for x in share)} of it "
+                  f"per rank), merge {merge_s:.1f} s", flush=True)
     return out
+
+
+def master_nice(ranks: int, environ=None) -> int:
+    """The niceness rank 0 takes: POLYELL_MPI_MASTER_NICE if set, else 10 when this machine has
+    fewer cores than ranks. The master holds no particles, but waits for the workers in MPI
+    calls that poll; on an oversubscribed machine (Open MPI then yields when idle) a lower
+    priority leaves the cores to the workers (measured, 2 cores, 3 ranks, 2e4 carrots: 400
+    steps in 15.4 s at 0, 12.4 s at 10; at 19 with yielding off, 583 s: the workers then spin
+    while the master waits for a core)."""
+    env = os.environ if environ is None else environ
+    if env.get("POLYELL_MPI_MASTER_NICE"):
+        return int(env["POLYELL_MPI_MASTER_NICE"])
+    local = int(env.get("OMPI_COMM_WORLD_LOCAL_SIZE") or env.get("MPI_LOCALNRANKS") or ranks)
+    return 10 if local > (os.cpu_count() or 1) else 0
 
 
 def peak_memory() -> int | None:
