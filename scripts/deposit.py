@@ -15,7 +15,8 @@ Ip2_FrictMat_FrictMat_MindlinPhys + Law2_ScGeom_MindlinPhys_Mindlin, stiffness f
 first contact).
 Launched under mpiexec (N >= 2 ranks), --engine yade runs distributed with YADE's yade.mpy
 (polyell.yade_bridge.distributed: rank 0 the master holding the walls, N - 1 workers the
-particles in vertical slabs); rank 0 writes the outputs, summary.json's mpi_ranks says N.
+particles in vertical slabs); rank 0 writes the outputs (no scene.yade.gz: no rank holds the
+whole scene), summary.json's mpi_ranks says N.
 Particles start at rest without overlap in a column (the same placement for both engines);
 the run stops at rest (max speed and unbalanced force below their limits) or at the step cap.
 Outputs go to --out DIR (see polyell.yade_bridge.cli). Exit status: 0 done, 1 error, 2 bad
@@ -153,6 +154,10 @@ def main(argv):
         steps_before = int(state["steps"])
         vel, ang = packing.velocities, packing.angular_velocities
         engine_state = cli.load_engine_state(args.resume, state)
+    elif ranks > 1:  # the start made once, on rank 0, and broadcast (an error there stops all)
+        a, pos, ori, container, shape, note = distributed.on_master(
+            lambda: start_state(args, material))
+        vel = ang = engine_state = None
     else:
         a, pos, ori, container, shape, note = start_state(args, material)
         vel = ang = engine_state = None
@@ -190,25 +195,31 @@ def main(argv):
                  "unbalanced_force": float(e.unbalanced), "max_speed": float(e.speed),
                  "engine": "PolyEllipsoidDeposition"}
     else:
+        share = owned = None
+        if ranks > 1:  # launched under mpiexec: each rank builds its own share (walls: rank 0)
+            share, axis = distributed.share(pos, container, ranks)
+            owned = share == distributed.comm().rank
         sc = native.deposition(a, pos, ori, container=container, material=material,
                                gravity=gravity, local_damping=args.local_damping, law=args.law,
                                max_speed=args.max_speed, unbalanced_force=args.unbalanced_force,
                                moving_fraction=args.moving_fraction,
-                               max_iterations=args.max_steps, quiet=args.quiet)
+                               max_iterations=args.max_steps, quiet=args.quiet, owned=owned,
+                               walls=owned is None or distributed.comm().rank == 0)
         t_run = time.perf_counter()
-        if ranks > 1:  # launched under mpiexec: yade.mpy runs it, everything merged on rank 0
-            mpi = distributed.run(sc, args.max_steps, quiet=args.quiet)
-            if mpi["rank"] != 0:
+        if ranks > 1:  # yade.mpy runs it; states and contacts gathered on rank 0
+            mpi, result = distributed.run(sc, share, axis, args.max_steps, quiet=args.quiet)
+            if result is None:
                 distributed.finalize()
                 return
+            pos, ori, vel, ang, contacts = result
         else:
             cli.install_signal_handlers()
             O.run()
             O.wait()
+            pos, ori, vel, ang = sc.state()
+            contacts = sc.contacts()
         t_measure = time.perf_counter()
         reason = sc.stop_reason or "paused"
-        pos, ori, vel, ang = sc.state()
-        contacts = sc.contacts()
         steps = int(O.iter)
         history = None
         extra = {"dt": float(O.dt), "bodies": "PolyEllipsoid", "law": sc.law,
@@ -240,7 +251,8 @@ def main(argv):
     cli.write_outputs(args.out, semi_axes=a, positions=pos, orientations=ori, velocities=vel,
                       angular_velocities=ang, contacts=contacts, summary=summary,
                       container=container, vtk=not args.no_vtk,
-                      vtk_options=cli.vtk_options(args), history=history)
+                      vtk_options=cli.vtk_options(args), history=history,
+                      yade_state=mpi is None)
     if not args.quiet:
         print(f"[polyell] {reason}: phi = {phi.value}, Z = {z:.3f}, steps = {steps}, "
               f"outputs in {os.path.abspath(args.out)}", flush=True)

@@ -101,3 +101,18 @@ def test_slabs_and_launch_detection():
     assert distributed.master_nice(3, {"OMPI_COMM_WORLD_LOCAL_SIZE": str(cores + 1)}) == 10
     assert distributed.master_nice(3, {"OMPI_COMM_WORLD_LOCAL_SIZE": str(cores)}) == 0
     assert distributed.master_nice(3, {"POLYELL_MPI_MASTER_NICE": "5"}) == 5
+
+
+def test_bad_start_stops_every_rank(tmp_path):
+    # The start is read on rank 0 only: its error must reach the others, not leave them waiting.
+    launcher = [MPIEXEC, "--allow-run-as-root", "--oversubscribe", "-n", "3"]
+    for k in ("PYTHONPATH", "YADE_PREFIX"):
+        if k in _env():
+            launcher += ["-x", k]
+    proc = subprocess.run(launcher + [YADE, "-n", "-x", DEPOSIT, "--engine", "yade", "--from",
+                                      str(tmp_path / "missing"), "--out", str(tmp_path / "o")],
+                          capture_output=True, text=True, timeout=120, env=_env(),
+                          stdin=subprocess.DEVNULL)
+    assert proc.returncode != 0
+    assert (proc.stdout + proc.stderr).count("deposit.py: error:") == 3  # every rank says why
+    assert "missing" in proc.stderr and not (tmp_path / "o" / "summary.json").exists()

@@ -10,22 +10,24 @@ subdomains is computed on both workers, each applying the force on its own body 
 and law are functions of the two states and the pair's own history, so both see the same
 contact); forces on the walls are summed on the master. Bodies travel between ranks through
 YADE's serialization (PolyEllipsoid, its Aabb and geometry, the PolyellMindlin physics are
-all registered classes).
+all registered classes; PolyEllipsoidGeom saves the depth ScGeom does not).
 
 What it takes here (each measured: without it the run is wrong or hangs):
 - the collider labelled "collider" (mpy calls the global name; polyell.yade.engines() does),
   its verletDist positive and absolute (mpy copies it before the collider could resolve a
-  negative one from Sphere radii, which PolyEllipsoid scenes have none of: engines() sets it);
-- every material in O.materials (the merge looks bodies' materials up there);
-- the same dt on every rank (polyell.yade.time_step() of the same bodies);
+  negative one from Sphere radii, which PolyEllipsoid scenes have none of);
+- every material in O.materials, the same dt on every rank (native.deposition computes it from
+  the semi-axes, not from the bodies a rank holds);
 - the rest check collective (NativeScene.check with a communicator: the master holds no
   particle, a check on it alone would stop it alone and leave the workers waiting);
 - subdomains that the bodies stay in: vertical slabs along the container's longer horizontal
   side, split at the quantiles of the particles' centroids, so each worker gets 1/(N-1) of them
   and a falling grain stays in its slab (mpy's own bisection cuts the tall column along z, and
   its bodies would fall out of their subdomains' boxes);
-- after the merge on rank 0 (mpy.mergeScene: every body and interaction back), the Subdomain
-  bodies erased and every body's subdomain set to 0, so the saved scene runs on in one process.
+- no rank holding the whole scene, so that memory scales: the start is made on rank 0 and its
+  arrays broadcast, each rank creates only its own bodies (mpy's DISTRIBUTED_INSERT; the walls on
+  the master), and at the end the states and contacts are gathered as arrays, not the bodies
+  (mpy's mergeScene would rebuild every body and interaction on rank 0): no scene.yade.gz then.
 """
 from __future__ import annotations
 
@@ -34,8 +36,8 @@ import time
 
 import numpy as np
 
-__all__ = ["abort", "assign_subdomains", "finalize", "launched_ranks", "master_nice", "peak_memory",
-           "run"]
+__all__ = ["abort", "assign_subdomains", "comm", "finalize", "launched_ranks", "master_nice",
+           "on_master", "peak_memory", "run", "share"]
 
 # What the MPI launchers export (Open MPI, MPICH/Hydra and PMIx, Slurm's srun).
 _SIZE_VARIABLES = ("OMPI_COMM_WORLD_SIZE", "PMI_SIZE", "PMIX_SIZE", "SLURM_NTASKS")
@@ -62,40 +64,76 @@ def assign_subdomains(positions, workers: int, axis: int) -> np.ndarray:
     return out
 
 
-def run(scene, max_iterations: int, quiet: bool = False) -> dict:
-    """Run the NativeScene `scene` (built identically on every rank) distributed with yade.mpy
-    until its rest check or the iteration cap stops it, then merge everything on rank 0.
-    Returns {"rank", "ranks", "axis", "particles_per_worker" and, on rank 0, "timed_steps" and
-    per rank: "split_seconds" (yade.mpy's split and the first step), "steps_seconds" (the
-    other steps), "merge_seconds", "communication_seconds" (of the steps' time, in yade.mpy's
-    MPI calls: its timing_comm), "peak_memory_bytes"}; on rank 0, O.bodies / O.interactions hold the whole merged
-    scene after it, as in a one-process run."""
+def comm():
+    """MPI.COMM_WORLD (mpi4py, as yade.mpy uses it)."""
+    from mpi4py import MPI  # noqa: PLC0415
+
+    return MPI.COMM_WORLD
+
+
+def on_master(fn):
+    """fn() on rank 0, its result broadcast to every rank; an error there (a bad --from file,
+    say) raised as ValueError on every rank, so that none waits for the others."""
+    c = comm()
+    if c.rank == 0:
+        try:
+            msg = ("ok", fn())
+        except (ValueError, RuntimeError, OSError, KeyError) as e:
+            msg = ("error", str(e))
+        c.bcast(msg, root=0)
+    else:
+        msg = c.bcast(None, root=0)
+    if msg[0] == "error":
+        raise ValueError(msg[1])
+    return msg[1]
+
+
+def share(positions, container, ranks: int) -> tuple[np.ndarray, int]:
+    """(subdomain of each particle, axis): assign_subdomains over ranks - 1 workers along the
+    container's longer horizontal side. ValueError when there are more workers than particles."""
+    workers = int(ranks) - 1
+    if workers < 1:
+        raise ValueError(f"a distributed run needs at least 2 MPI ranks (a master and a worker), got {ranks}")
+    if workers > len(positions):
+        raise ValueError(f"{ranks} MPI ranks give {workers} workers for {len(positions)} particles: "
+                         "use fewer ranks")
+    lo, hi = (np.asarray(v, float) for v in container)
+    axis = int(np.argmax((hi - lo)[:2]))
+    return assign_subdomains(positions, workers, axis), axis
+
+
+def run(scene, subdomains, axis: int, max_iterations: int, quiet: bool = False):
+    """Run the NativeScene `scene` with yade.mpy until its rest check or the iteration cap
+    stops it. Each rank built only its own particles (native.deposition(owned=subdomains ==
+    rank); the master the walls): yade.mpy's DISTRIBUTED_INSERT, no scene is sent whole. At
+    the end the particles' states and the contacts are gathered on rank 0 (each contact from
+    the rank that counts it), not the bodies: rank 0 never holds the whole scene.
+
+    Returns (info, result): info = {"rank", "ranks", "axis", "particles_per_worker" and, on
+    rank 0, "timed_steps" and per rank: "split_seconds" (yade.mpy's split and the first step),
+    "steps_seconds" (the other steps), "gather_seconds", "communication_seconds" (of the steps'
+    time, in yade.mpy's MPI calls: its timing_comm), "peak_memory_bytes"}; result on rank 0:
+    (centroids, q_shape, velocities, angular velocities, contacts) as NativeScene.state() and
+    contacts() give them in one process; None elsewhere."""
     from yade import mpy as mp  # noqa: PLC0415  (configures from MPI.COMM_WORLD on import)
     from yade import wrapper  # noqa: PLC0415
 
     O = wrapper.Omega()
     ranks, rank = int(mp.numThreads), int(mp.rank)
-    if ranks < 2:
-        raise RuntimeError("distributed.run needs at least 2 MPI ranks (a master and a worker)")
-    workers = ranks - 1
-    if workers > len(scene.body_ids):
-        raise ValueError(f"{ranks} MPI ranks give {workers} workers for {len(scene.body_ids)} "
-                         "particles: use fewer ranks")
+    sub = np.asarray(subdomains, np.int64)
+    mine = np.flatnonzero(sub == rank)
+    for k in mine:
+        O.bodies[int(scene.body_ids[k])].subdomain = rank
     if rank == 0:
         os.nice(master_nice(ranks))
     mp.VERBOSE_OUTPUT = False
     mp.ACCUMULATE_FORCES = True  # wall forces summed on the master (the floor's load)
+    mp.DISTRIBUTED_INSERT = True
     mp.MAX_RANK_OUTPUT = 0
-    lo, hi = (np.asarray(v, float) for v in scene.container)
-    axis = int(np.argmax((hi - lo)[:2]))
-    pos, _, _, _ = scene.state()
-    sub = assign_subdomains(pos, workers, axis)
-    for k, i in enumerate(scene.body_ids):
-        O.bodies[int(i)].subdomain = int(sub[k])
     scene.distribute(mp.comm, rank)
     clock = [time.perf_counter()]
     try:
-        mp.mpirun(1)  # the split (rank 0's scene to every rank, bodies erased where not needed)
+        mp.mpirun(1)  # the split: subdomain bodies, bounds, the intersections' mirror bodies
         clock.append(time.perf_counter())
         start_iter = int(O.iter)
         mp.timing_comm.clear()  # the communication share of the steps, not of the split
@@ -104,30 +142,40 @@ def run(scene, max_iterations: int, quiet: bool = False) -> dict:
         clock.append(time.perf_counter())
         comm_s = sum(v[1] for v in mp.timing_comm.timings.values())
         steps = int(O.iter) - start_iter
-        mp.mergeScene()  # every body and interaction back on rank 0
+        local = (mine, *scene.state(mine), scene.contacts(rank=rank))
+        parts = mp.comm.gather(local, root=0)
         clock.append(time.perf_counter())
     except Exception as e:  # noqa: BLE001  (one rank failing alone would leave the rest waiting)
         print(f"[polyell/mpi] rank {rank}: {type(e).__name__}: {e}", flush=True)
         abort(1)
     if scene.stop_reason is None and O.iter >= max_iterations:
         scene.stop_reason = "step_cap"  # mpirun's count ran out between two rest checks
-    split_s, steps_s, merge_s = np.diff(clock)
-    stats = mp.comm.gather((split_s, steps_s, merge_s, comm_s, peak_memory()), root=0)
+    split_s, steps_s, gather_s = np.diff(clock)
+    stats = mp.comm.gather((split_s, steps_s, gather_s, comm_s, peak_memory()), root=0)
     scene.distribute(None, 0)
-    out = {"rank": rank, "ranks": ranks, "axis": "xy"[axis],
-           "particles_per_worker": np.bincount(sub, minlength=ranks)[1:].tolist()}
-    if rank == 0:
-        _single_process_scene(O)
-        out["timed_steps"] = steps
-        for k, name in enumerate(("split_seconds", "steps_seconds", "merge_seconds",
-                                  "communication_seconds", "peak_memory_bytes")):
-            out[name] = [s[k] for s in stats]
-        if not quiet:
-            share = [s[3] / s[1] if s[1] > 0 else 0.0 for s in stats]
-            print(f"[polyell/mpi] {ranks} ranks: split {split_s:.1f} s, {steps} steps in "
-                  f"{steps_s:.1f} s (communication {', '.join(f'{x:.0%}' for x in share)} of it "
-                  f"per rank), merge {merge_s:.1f} s", flush=True)
-    return out
+    info = {"rank": rank, "ranks": ranks, "axis": "xy"[axis],
+            "particles_per_worker": np.bincount(sub, minlength=ranks)[1:].tolist()}
+    if rank != 0:
+        return info, None
+    info["timed_steps"] = steps
+    for k, name in enumerate(("split_seconds", "steps_seconds", "gather_seconds",
+                              "communication_seconds", "peak_memory_bytes")):
+        info[name] = [s[k] for s in stats]
+    n = len(sub)
+    idx = np.concatenate([p[0] for p in parts])
+    if not np.array_equal(np.sort(idx), np.arange(n)):
+        raise RuntimeError(f"the ranks returned {len(idx)} particles for {n} (some lost or twice)")
+    arrays = [np.empty((n, width)) for width in (3, 4, 3, 3)]  # x, q_shape, v, omega
+    for p in parts:
+        for c, arr in enumerate(arrays):
+            arr[p[0]] = p[c + 1]
+    contacts = {key: np.concatenate([p[5][key] for p in parts]) for key in parts[0][5]}
+    if not quiet:
+        share_ = [s[3] / s[1] if s[1] > 0 else 0.0 for s in stats]
+        print(f"[polyell/mpi] {ranks} ranks: split {split_s:.1f} s, {steps} steps in "
+              f"{steps_s:.1f} s (communication {', '.join(f'{x:.0%}' for x in share_)} of it "
+              f"per rank), gather {gather_s:.1f} s", flush=True)
+    return info, (*arrays, contacts)
 
 
 def master_nice(ranks: int, environ=None) -> int:
@@ -154,17 +202,6 @@ def peak_memory() -> int | None:
     except OSError:
         pass
     return None
-
-
-def _single_process_scene(O) -> None:
-    """The merged scene as a one-process one: no Subdomain bodies, every body in subdomain 0."""
-    for b in list(O.bodies):
-        if b is not None and b.isSubdomain:
-            O.bodies.erase(b.id)
-    for b in O.bodies:
-        if b is not None:
-            b.subdomain = 0
-    O._sceneObj.subdomain = 0
 
 
 def finalize() -> None:

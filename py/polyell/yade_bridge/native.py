@@ -120,21 +120,25 @@ class NativeScene:
                 out.append(b)
         return out
 
-    def state(self):
-        """(centroids, q_shape, velocities, angular velocities) from O.bodies."""
+    def state(self, indices=None):
+        """(centroids, q_shape, velocities, angular velocities) from O.bodies: of every
+        particle, or of the particles `indices` (those this rank holds)."""
         from yade import wrapper  # noqa: PLC0415
 
         O = wrapper.Omega()
-        bodies = [O.bodies[int(i)] for i in self.body_ids]
-        pos = frames.from_vectors(b.state.pos for b in bodies)
-        ori_b = frames.from_quaternions(b.state.ori for b in bodies)
-        ori = frames.quat_mul(ori_b, frames.quat_conj(self.body_to_shape))
+        idx = np.arange(len(self.body_ids)) if indices is None else np.asarray(indices, np.int64)
+        bodies = [O.bodies[int(self.body_ids[k])] for k in idx]
+        pos = frames.from_vectors(b.state.pos for b in bodies).reshape(-1, 3)
+        ori_b = frames.from_quaternions(b.state.ori for b in bodies).reshape(-1, 4)
+        ori = frames.quat_mul(ori_b, frames.quat_conj(self.body_to_shape[idx]))
         ori /= np.linalg.norm(ori, axis=1)[:, None]
-        return (pos, ori, frames.from_vectors(b.state.vel for b in bodies),
-                frames.from_vectors(b.state.angVel for b in bodies))
+        return (pos, ori, frames.from_vectors(b.state.vel for b in bodies).reshape(-1, 3),
+                frames.from_vectors(b.state.angVel for b in bodies).reshape(-1, 3))
 
-    def contacts(self) -> dict:
-        """Real contacts: i, j (j < 0: wall -1-k), point, normal (i -> j), depth, force on i."""
+    def contacts(self, rank=None) -> dict:
+        """Real contacts: i, j (j < 0: wall -1-k), point, normal (i -> j), depth, force on i.
+        rank: only those this yade.mpy rank counts (unbalanced_sums' rule: the lower-id body,
+        a particle, is its own), so that the ranks' lists add up to each contact once."""
         from yade import wrapper  # noqa: PLC0415
 
         O = wrapper.Omega()
@@ -145,6 +149,8 @@ class NativeScene:
             if not it.isReal:
                 continue
             a, b = it.id1, it.id2
+            if rank is not None and O.bodies[min(a, b)].subdomain != rank:
+                continue
             g, p = it.geom, it.phys
             n = np.array(g.normal)  # id1 -> id2
             f = np.array(p.normalForce) + np.array(p.shearForce)  # YADE: force on id2
@@ -262,7 +268,8 @@ def deposition(semi_axes, positions, orientations, *, container, material=None, 
                gravity=None, dt_safety=None, representation="polyell", law="polyell",
                rolling_friction=None, rolling_damping=None, grid_cells=None, surface_nodes=None,
                max_speed=None, unbalanced_force=None, moving_fraction=None,
-               max_iterations=2_000_000, check_period=200, quiet=False) -> NativeScene:
+               max_iterations=2_000_000, check_period=200, quiet=False, owned=None,
+               walls: bool = True) -> NativeScene:
     """Build the YADE-loop scene of the particles (positions: CENTROIDS) in the open-top box
     container = (lo, hi); O.engines and O.dt are set, O.run() deposits. Returns the NativeScene.
 
@@ -274,13 +281,18 @@ def deposition(semi_axes, positions, orientations, *, container, material=None, 
     Material()), its fields overridden by the keywords that are not None; gravity and the rest
     rule (max_speed, unbalanced_force, moving_fraction) default to polyell's (SceneOptions,
     RestCriterion).
+    Body ids: particle k is body k, the walls follow (n, n + 1, ...). owned (representation
+    "polyell"): a boolean mask of the particles to create here, each inserted at its id (a
+    yade.mpy rank's share: polyell.yade_bridge.distributed); walls=False: no wall bodies here
+    (their ids stay reserved). dt and the collider's sweep come from the semi-axes and the
+    material, not from O.bodies, so every rank gets the same.
     """
     global _current
     from polyell import PolyEllipsoid  # noqa: PLC0415
     from yade import utils, wrapper  # noqa: PLC0415
 
     from polyell.yade_bridge.bodies import body, frict_mat, resolved_material  # noqa: PLC0415
-    from polyell.yade_bridge.plugin import engines, time_step  # noqa: PLC0415
+    from polyell.yade_bridge.plugin import engines  # noqa: PLC0415
 
     import polyell  # noqa: PLC0415
 
@@ -305,9 +317,15 @@ def deposition(semi_axes, positions, orientations, *, container, material=None, 
     if representation == "yade-sphere" and not spheres:
         raise ValueError("representation='yade-sphere' needs spheres (equal semi-axes)")
     mat = frict_mat(m, label="polyell_native")
+    if owned is not None and representation != "polyell":
+        raise ValueError("owned: only with representation='polyell'")
+    keep = np.ones(n, bool) if owned is None else np.asarray(owned, bool).reshape(n)
     bodies, body_to_shape = [], []
     for k, s in enumerate(shapes):
         if representation == "polyell":
+            if not keep[k]:  # another rank's particle (its owner converts its frames)
+                body_to_shape.append([np.nan] * 4)
+                continue
             b = body(a[k], x[k], q[k], material=mat)
             body_to_shape.append(frames.from_quaternions([b.shape.principalOri])[0])
         elif representation == "yade-sphere":
@@ -319,9 +337,17 @@ def deposition(semi_axes, positions, orientations, *, container, material=None, 
             body_to_shape.append(q_p)
         bodies.append(b)
     body_to_shape = np.asarray(body_to_shape)
-    ids = O.bodies.append(bodies)
+    if owned is None:
+        ids = O.bodies.append(bodies)
+    else:
+        made = iter(bodies)
+        ids = list(range(n))
+        for k in np.flatnonzero(keep):
+            O.bodies.insertAtId(next(made), int(k))
     ori_b = frames.quat_mul(q, body_to_shape)
     for k, i in enumerate(ids):
+        if not keep[k]:
+            continue
         st = O.bodies[i].state
         st.pos = st.refPos = frames.to_vector3(x[k])
         st.ori = st.refOri = frames.to_quaternion(ori_b[k] / np.linalg.norm(ori_b[k]))
@@ -343,19 +369,30 @@ def deposition(semi_axes, positions, orientations, *, container, material=None, 
         law_name = "Law2_ScGeom_FrictPhys_CundallStrack"
     else:
         # Floor and four sides facing the inside; the top stays open.
-        walls = [utils.wall(lo[2], axis=2, sense=1, material=mat),
-                 utils.wall(lo[0], axis=0, sense=1, material=mat),
-                 utils.wall(hi[0], axis=0, sense=-1, material=mat),
-                 utils.wall(lo[1], axis=1, sense=1, material=mat),
-                 utils.wall(hi[1], axis=1, sense=-1, material=mat)]
-        wall_ids = list(O.bodies.append(walls))
+        wall_list = [utils.wall(lo[2], axis=2, sense=1, material=mat),
+                     utils.wall(lo[0], axis=0, sense=1, material=mat),
+                     utils.wall(hi[0], axis=0, sense=-1, material=mat),
+                     utils.wall(lo[1], axis=1, sense=1, material=mat),
+                     utils.wall(hi[1], axis=1, sense=-1, material=mat)]
+        wall_ids = list(range(n, n + len(wall_list)))
+        if owned is None:
+            wall_ids = list(O.bodies.append(wall_list))
+        elif walls:
+            for w, i in zip(wall_list, wall_ids):
+                O.bodies.insertAtId(w, i)
+        # As polyell.yade.engines() and time_step() size them from O.bodies (one material):
+        # 0.1 x and the Rayleigh time of the smallest semi-axis.
         loop = engines(gravity=g, damping=damping, law="yade" if representation == "yade-sphere" else law,
                        restitution=restitution, rolling_friction=rolling_friction or None,
-                       rolling_damping=rolling_damping)
-        dt = time_step(dt_safety)
+                       rolling_damping=rolling_damping, verlet_dist=0.1 * float(np.min(a)))
+        safety = polyell._core.DEFAULT_DT_SAFETY if dt_safety is None else dt_safety
+        if not (0.0 < safety <= 1.0):
+            raise ValueError(f"dt_safety must be in (0, 1], got {dt_safety!r}")
+        dt = safety * m.rayleigh_time(float(np.min(a)))
         law_name = type(loop[2].lawDispatcher.functors[0]).__name__
     for w in wall_ids:
-        O.bodies[w].shape.wire = True
+        if w < len(O.bodies) and O.bodies[w] is not None:
+            O.bodies[w].shape.wire = True
     O.engines = loop + [
         wrapper.PyRunner(command="import polyell.yade_bridge.native as _pn; _pn.check()",
                          iterPeriod=int(check_period), label="polyell_rest")]
