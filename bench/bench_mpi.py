@@ -72,7 +72,7 @@ def deposit(start_dir: str, out: str, steps: int, ranks: int) -> dict:
         row["communication_share"] = [c / w for c, w in zip(m["communication_seconds"], m["steps_seconds"])]
         row["peak_memory_bytes"] = m["peak_memory_bytes"]
         row["particles_per_worker"] = m["particles_per_worker"]
-        row.update(split_s=m["split_seconds"][0], merge_s=m["merge_seconds"][0],
+        row.update(split_s=m["split_seconds"][0], merge_s=m["gather_seconds"][0],
                    steady_per_step_ms=1e3 * m["steps_seconds"][0] / m["timed_steps"])
     else:
         row["peak_memory_bytes"] = [e.get("peak_memory_bytes")]
@@ -106,7 +106,7 @@ def main() -> None:
         r["steady_speedup"] = base["steady_per_step_ms"] / r["steady_per_step_ms"]
     with atomic_write(os.path.join(args.out, "mpi.json")) as f:
         json.dump({"rows": rows, "cpus": os.cpu_count()}, f, indent=1)
-    lines = ["| n | ranks (workers) | steps | run s | split s | merge s | ms / step (steps) | "
+    lines = ["| n | ranks (workers) | steps | run s | split s | gather s | ms / step (steps) | "
              "speed-up: steps / run | communication share of the steps per rank | peak MB per "
              "rank | phi | Z |", "|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for r in rows:

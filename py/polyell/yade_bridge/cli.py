@@ -312,18 +312,24 @@ def check_overlaps(semi_axes, positions, orientations, max_relative_depth: float
     rb = np.array([s.bounding_radius for s in shapes])
     req = np.array([s.equivalent_radius for s in shapes])
     worst = 0.0
-    # Candidate pairs from a k-d tree (within 2 max R_b), not n^2 distances (3 GB at 2e4).
-    pairs = cKDTree(origin).query_pairs(2.0 * float(rb.max(initial=0.0)), output_type="ndarray")
-    near = np.linalg.norm(origin[pairs[:, 0]] - origin[pairs[:, 1]], axis=1) < rb[pairs[:, 0]] + rb[pairs[:, 1]]
-    cand = pairs[near]
-    cand = cand[np.lexsort((cand[:, 1], cand[:, 0]))]  # the first offending pair by index
-    for i, j in cand:
-        c = contact(shapes[i], origin[i], orientations[i], shapes[j], origin[j], orientations[j])
-        if c is None:
-            continue
-        rel = float(c.depth) / (req[i] + req[j])
-        worst = max(worst, rel)
-        if rel > max_relative_depth:
-            raise ValueError(f"{what}: particles {i} and {j} overlap by {float(c.depth):.4g} m "
-                             f"({rel:.3g} of R_i + R_j; limit {max_relative_depth})")
+    # Candidate pairs from a k-d tree, a block of particles at a time (memory bounded: not the
+    # n^2 distances, 3 GB at 2e4, nor every pair within 2 max R_b, 400 MB for 2e4 carrots).
+    tree = cKDTree(origin)
+    r_max = float(rb.max(initial=0.0))
+    for start in range(0, len(a), 2048):
+        block = np.arange(start, min(start + 2048, len(a)))
+        for i, near in zip(block, tree.query_ball_point(origin[block], rb[block] + r_max)):
+            near = np.sort(np.asarray(near, np.int64))
+            near = near[near > i]  # each pair once, in index order: the first offender named
+            for j in near[np.linalg.norm(origin[near] - origin[i], axis=1) < rb[near] + rb[i]]:
+                c = contact(shapes[i], origin[i], orientations[i], shapes[j], origin[j],
+                            orientations[j])
+                if c is None:
+                    continue
+                rel = float(c.depth) / (req[i] + req[j])
+                worst = max(worst, rel)
+                if rel > max_relative_depth:
+                    raise ValueError(f"{what}: particles {i} and {j} overlap by "
+                                     f"{float(c.depth):.4g} m ({rel:.3g} of R_i + R_j; limit "
+                                     f"{max_relative_depth})")
     return worst
