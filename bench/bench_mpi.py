@@ -7,7 +7,7 @@ For each n: n carrots (polyell.assembly, seed 0) relaxed by the Monte Carlo meth
 box (McOptions.preset("fast")), written as OUT/start-<n>/packing.csv; then
 `yade -n -x scripts/deposit.py --engine yade --from START --max-steps K` (the bed settling
 under gravity, contacts from the first step: the costly phase of a deposit) in one process and
-under `mpiexec -n R` for each R. Per run: wall seconds of the run (split and merge included),
+under `mpiexec -n R` for each R. Per run: wall seconds of the run (split and gather included),
 per step, speed-up, the communication share per rank (time in yade.mpy's MPI calls over the
 run's), peak resident memory per rank, phi and Z at the end.
 

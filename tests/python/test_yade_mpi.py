@@ -25,7 +25,7 @@ pytestmark = [pytest.mark.skipif(YADE is None or MPIEXEC is None, reason="yade o
 SOURCE = os.environ.get("POLYELL_SOURCE_DIR") or os.path.dirname(os.path.dirname(
     os.path.dirname(os.path.abspath(__file__))))
 DEPOSIT = os.path.join(SOURCE, "scripts", "deposit.py")
-SCENE = ("--engine", "yade", "--shape", "prolate", "--n", "150", "--seed", "2", "--no-vtk",
+SCENE = ("--engine", "yade", "--shape", "prolate", "--n", "200", "--seed", "2", "--no-vtk",
          "--quiet")
 
 
@@ -59,18 +59,18 @@ def test_distributed_packing_is_complete(runs):
     base, one, three = runs
     assert one["mpi_ranks"] == 1 and three["mpi_ranks"] == 3
     mpi = three["engine_details"]["mpi"]
-    assert sum(mpi["particles_per_worker"]) == 150 and min(mpi["particles_per_worker"]) == 75
+    assert sum(mpi["particles_per_worker"]) == 200 and min(mpi["particles_per_worker"]) == 100
     assert len(mpi["steps_seconds"]) == 3 and all(
         0 <= c <= s for c, s in zip(mpi["communication_seconds"], mpi["steps_seconds"]))
     assert 0 < mpi["timed_steps"] < three["steps"] and all(m > 0 for m in mpi["peak_memory_bytes"])
     assert three["stop_reason"] == "rest" and one["stop_reason"] == "rest"
     p = io.read_packing(base / "three" / "packing.csv")
-    assert p.n == 150 and np.array_equal(p.ids, np.arange(150))
+    assert p.n == 200 and np.array_equal(p.ids, np.arange(200))
     lo, hi = np.array(three["container_lo"]), np.array(three["container_hi"])
     assert np.all(p.positions > lo) and np.all(p.positions[:, :2] < hi[:2])
     assert np.all(np.abs(p.velocities).max(axis=1) < 0.5)  # at rest: nothing left falling
     c = io.read_contacts(base / "three" / "contacts.csv")  # depths finite: kept through the merge
-    assert len(c["i"]) > 150 and np.all(c["depth"] > 0) and np.all(c["depth"] < 0.05)
+    assert len(c["i"]) > 200 and np.all(c["depth"] > 0) and np.all(c["depth"] < 0.05)
     # Every contact once: no pair twice (pairs across two subdomains live on both workers).
     pairs = set(zip(c["i"].tolist(), c["j"].tolist()))
     assert len(pairs) == len(c["i"])
@@ -79,7 +79,7 @@ def test_distributed_packing_is_complete(runs):
 def test_distributed_physics_matches_one_process(runs):
     _, one, three = runs
     # The same deposit along another path (the ranks' contacts see each other's bodies one
-    # exchange later): phi and Z within the spread of 150-grain deposits (seed to seed, the
+    # exchange later): phi and Z within the spread of 200-grain deposits (seed to seed, the
     # bench: +-0.015 in phi, +-0.15 in Z).
     assert abs(three["packing_fraction"] - one["packing_fraction"]) < 0.03
     assert abs(three["coordination_number"] - one["coordination_number"]) < 0.4
