@@ -133,7 +133,7 @@ def main(argv):
     from yade import wrapper
 
     import polyell.yade as pe
-    from polyell import runs
+    from polyell import runs, vtkfiles
     from polyell.yade_bridge import cli, distributed, native
 
     args = options(argv)
@@ -252,7 +252,8 @@ def main(argv):
                       angular_velocities=ang, contacts=contacts, summary=summary,
                       container=container, vtk=not args.no_vtk,
                       vtk_options=cli.vtk_options(args), history=history,
-                      yade_state=mpi is None)
+                      yade_state=mpi is None,
+                      vtk_fields=None if mpi is None else {vtkfiles.RANK_FIELD: share})
     if not args.quiet:
         print(f"[polyell] {reason}: phi = {phi.value}, Z = {z:.3f}, steps = {steps}, "
               f"outputs in {os.path.abspath(args.out)}", flush=True)

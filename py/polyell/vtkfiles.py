@@ -29,7 +29,7 @@ import numpy as np
 
 from polyell import io
 
-__all__ = ["BLOCK_SIZE", "COMPRESSORS", "PARTICLE_FIELDS", "mesh_resolution", "particle_fields",
+__all__ = ["BLOCK_SIZE", "COMPRESSORS", "PARTICLE_FIELDS", "RANK_FIELD", "mesh_resolution", "particle_fields",
            "read_vtp", "strips", "write_box", "write_centers", "write_collection",
            "write_particles"]
 
@@ -60,6 +60,9 @@ PARTICLE_FIELDS = {
     "minor_axis": "world direction of the principal axis of most inertia (the short axis: an "
                   "oblate's normal; unit)",
 }
+#: Written by a distributed deposition too (not by particle_fields): the MPI rank that
+#: integrated each particle (scripts/deposit.py under mpiexec).
+RANK_FIELD = "rank"
 
 _TYPES = {np.dtype(np.float32): "Float32", np.dtype(np.float64): "Float64",
           np.dtype(np.int32): "Int32", np.dtype(np.int64): "Int64", np.dtype(np.uint8): "UInt8"}

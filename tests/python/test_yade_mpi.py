@@ -13,7 +13,7 @@ import subprocess
 import numpy as np
 import pytest
 
-from polyell import io
+from polyell import io, vtkfiles
 from polyell.yade_bridge import distributed
 
 YADE = shutil.which("yade")
@@ -25,8 +25,7 @@ pytestmark = [pytest.mark.skipif(YADE is None or MPIEXEC is None, reason="yade o
 SOURCE = os.environ.get("POLYELL_SOURCE_DIR") or os.path.dirname(os.path.dirname(
     os.path.dirname(os.path.abspath(__file__))))
 DEPOSIT = os.path.join(SOURCE, "scripts", "deposit.py")
-SCENE = ("--engine", "yade", "--shape", "prolate", "--n", "200", "--seed", "2", "--no-vtk",
-         "--quiet")
+SCENE = ("--engine", "yade", "--shape", "prolate", "--n", "200", "--seed", "2", "--quiet")
 
 
 def _env():
@@ -68,12 +67,18 @@ def test_distributed_packing_is_complete(runs):
     assert p.n == 200 and np.array_equal(p.ids, np.arange(200))
     lo, hi = np.array(three["container_lo"]), np.array(three["container_hi"])
     assert np.all(p.positions > lo) and np.all(p.positions[:, :2] < hi[:2])
-    assert np.all(np.abs(p.velocities).max(axis=1) < 0.5)  # at rest: nothing left falling
+    speed = np.linalg.norm(p.velocities, axis=1)  # at rest (a few surface grains may rock)
+    assert np.mean(speed < 0.05) > 0.95 and np.median(speed) < 0.01
     c = io.read_contacts(base / "three" / "contacts.csv")  # depths finite: kept through the merge
     assert len(c["i"]) > 200 and np.all(c["depth"] > 0) and np.all(c["depth"] < 0.05)
     # Every contact once: no pair twice (pairs across two subdomains live on both workers).
     pairs = set(zip(c["i"].tolist(), c["j"].tolist()))
     assert len(pairs) == len(c["i"])
+    # The VTK files say which rank integrated each particle; no scene.yade.gz (no rank holds all).
+    d = vtkfiles.read_vtp(base / "three" / "particles.vtp")
+    ranks = d["data"][vtkfiles.RANK_FIELD].reshape(200, -1)[:, 0]
+    assert sorted(set(ranks.tolist())) == [1, 2] and np.bincount(ranks).tolist() == [0, 100, 100]
+    assert not (base / "three" / "scene.yade.gz").exists() and (base / "one" / "scene.yade.gz").exists()
 
 
 def test_distributed_physics_matches_one_process(runs):

@@ -207,6 +207,14 @@ t.check(len(pairs) > 0 and all(i.geom.kernelNormalValid for i in pairs),
         f"O.load: warm starts kept ({len(pairs)} particle pairs)")
 O.run(500, True)
 again = np.array([list(bb.state.pos) for bb in O.bodies])
+# The distributed rest check's unbalanced force (sums over a rank's bodies and contacts, added
+# over the ranks) is YADE's own in one process.
+from polyell.yade_bridge import native  # noqa: E402
+
+sums = native.unbalanced_sums(O, [bb for bb in O.bodies if bb.dynamic], 0)
+unb = utils.unbalancedForce()
+t.check(sums[3] > 0 and abs(sums[0] / sums[1] / (sums[2] / sums[3]) - unb) <= 1e-12 * unb,
+        f"unbalanced_sums gives utils.unbalancedForce() ({unb:.6g})")
 t.check(np.max(np.abs(again - after)) < 1e-9, f"O.load: the run goes on as before "
         f"(largest difference {np.max(np.abs(again - after)):.3g} m)")
 t.finish()

@@ -119,11 +119,12 @@ def vtk_options(args) -> dict:
 def write_outputs(out, *, semi_axes, positions, orientations, velocities=None,
                   angular_velocities=None, contacts=None, summary: dict, container=None,
                   vtk: bool = True, yade_state: bool = True, history=None,
-                  vtk_options: dict | None = None) -> list[str]:
+                  vtk_options: dict | None = None, vtk_fields: dict | None = None) -> list[str]:
     """Write the output folder; returns the file names written. The summary goes last, so its
     presence means the rest is complete. history: the run's monitor rows (history.csv).
     vtk_options: vtk_particles' resolution and compressor (the scripts' --vtk-* options); the
-    particles file's size goes into the summary ("vtk_bytes")."""
+    particles file's size goes into the summary ("vtk_bytes"). vtk_fields: more per-particle
+    fields for the VTK files (name -> (n,) array; e.g. the MPI rank that integrated each)."""
     os.makedirs(out, exist_ok=True)
     written = []
     io.write_packing(os.path.join(out, "packing.csv"), semi_axes, positions, orientations,
@@ -136,6 +137,7 @@ def write_outputs(out, *, semi_axes, positions, orientations, velocities=None,
     if vtk:
         opts = dict(vtk_options or {})
         fields = vtkfiles.particle_fields(semi_axes, orientations, velocities, contacts)
+        fields.update(vtk_fields or {})
         comp = _compressor(opts.get("compressor", "zlib"))
         summary["vtk_bytes"] = vtkfiles.write_particles(
             os.path.join(out, "particles.vtp"), semi_axes, positions, orientations, fields,

@@ -319,6 +319,9 @@ def deposition(semi_axes, positions, orientations, *, container, material=None, 
     mat = frict_mat(m, label="polyell_native")
     if owned is not None and representation != "polyell":
         raise ValueError("owned: only with representation='polyell'")
+    if owned is not None and len(O.bodies) > 0:
+        raise ValueError(f"owned: particle k is body k, so O.bodies must be empty (it holds "
+                         f"{len(O.bodies)} bodies)")
     keep = np.ones(n, bool) if owned is None else np.asarray(owned, bool).reshape(n)
     bodies, body_to_shape = [], []
     for k, s in enumerate(shapes):
