@@ -72,7 +72,7 @@ def deposit(start_dir: str, out: str, steps: int, ranks: int) -> dict:
         row["communication_share"] = [c / w for c, w in zip(m["communication_seconds"], m["steps_seconds"])]
         row["peak_memory_bytes"] = m["peak_memory_bytes"]
         row["particles_per_worker"] = m["particles_per_worker"]
-        row.update(split_s=m["split_seconds"][0], merge_s=m["gather_seconds"][0],
+        row.update(split_s=m["split_seconds"][0], gather_s=m["gather_seconds"][0],
                    steady_per_step_ms=1e3 * m["steps_seconds"][0] / m["timed_steps"])
     else:
         row["peak_memory_bytes"] = [e.get("peak_memory_bytes")]
@@ -113,9 +113,9 @@ def main() -> None:
         share = ", ".join(f"{x:.0%}" for x in r.get("communication_share", [])) or "-"
         mem = ", ".join(f"{(m or 0) / 2**20:.0f}" for m in r["peak_memory_bytes"])
         split = f"{r['split_s']:.1f}" if "split_s" in r else "-"
-        merge = f"{r['merge_s']:.1f}" if "merge_s" in r else "-"
+        gather = f"{r['gather_s']:.1f}" if "gather_s" in r else "-"
         lines.append(f"| {r['n']} | {r['ranks']} ({max(r['ranks'] - 1, 1)}) | {r['steps']} | "
-                     f"{r['run_s']:.1f} | {split} | {merge} | {r['steady_per_step_ms']:.2f} | "
+                     f"{r['run_s']:.1f} | {split} | {gather} | {r['steady_per_step_ms']:.2f} | "
                      f"{r['steady_speedup']:.2f} / {r['speedup']:.2f} | {share} | {mem} | "
                      f"{r['phi']:.4f} | {r['z']:.2f} |")
     with atomic_write(os.path.join(args.out, "mpi.md")) as f:

@@ -33,6 +33,8 @@ __all__ = [
     "VELOCITY_COLUMNS",
     "Packing",
     "atomic_write",
+    "box_faces",
+    "mesh_points",
     "read_contacts",
     "read_packing",
     "read_summary",
@@ -411,6 +413,36 @@ def quat_to_matrix(q) -> np.ndarray:
     ], -2)
 
 
+def mesh_points(semi_axes, positions, orientations, n_lat: int = 8, n_lon: int = 16):
+    """Every particle's surface_mesh vertices placed in the world: (points (n, V, 3), the
+    triangles (T, 3) of one particle, the same for all). positions: centroids; orientations:
+    shape -> world."""
+    from polyell import PolyEllipsoid  # the compiled core; imported late so io loads without it
+
+    semi_axes = np.asarray(semi_axes, float).reshape(-1, 6)
+    n = len(semi_axes)
+    positions = np.asarray(positions, float).reshape(n, 3)
+    rot = quat_to_matrix(np.asarray(orientations, float).reshape(n, 4))
+    dirs, tris = _mesh_directions(n_lat, n_lon)
+    pts = np.empty((n, len(dirs), 3))
+    for k in range(n):  # one support call per particle; the triangles are the same for all
+        shape = PolyEllipsoid(semi_axes[k])
+        pts[k] = np.asarray(shape.support(dirs), float) - np.asarray(shape.centroid)
+    return np.einsum("kij,kvj->kvi", rot, pts) + positions[:, None, :], tris
+
+
+def box_faces(lo, hi, open_top: bool = True):
+    """(corners (8, 3), faces (5 or 6, 4) outward quads) of the box [lo, hi]; the top omitted
+    if open."""
+    lo, hi = np.asarray(lo, float), np.asarray(hi, float)
+    corners = np.array([[lo[0] if i & 1 == 0 else hi[0], lo[1] if i & 2 == 0 else hi[1],
+                         lo[2] if i & 4 == 0 else hi[2]] for i in range(8)])
+    faces = [(0, 2, 3, 1), (0, 1, 5, 4), (2, 6, 7, 3), (0, 4, 6, 2), (1, 3, 7, 5)]
+    if not open_top:
+        faces.append((4, 5, 7, 6))
+    return corners, np.asarray(faces)
+
+
 def write_vtk_particles(path, semi_axes, positions, orientations, cell_data=None,
                         n_lat: int = 8, n_lon: int = 16, binary: bool = True) -> None:
     """Legacy VTK PolyData of every particle's surface mesh (loads in ParaView and VisIt).
@@ -420,19 +452,8 @@ def write_vtk_particles(path, semi_axes, positions, orientations, cell_data=None
     binary: the legacy format's BINARY encoding (big-endian float64 points and values, int32
     connectivity; about 3x smaller than ASCII and 20x faster to write), else ASCII.
     """
-    from polyell import PolyEllipsoid  # the compiled core; imported late so io loads without it
-
-    semi_axes = np.asarray(semi_axes, float).reshape(-1, 6)
-    n = len(semi_axes)
-    positions = np.asarray(positions, float).reshape(n, 3)
-    rot = quat_to_matrix(np.asarray(orientations, float).reshape(n, 4))
-    dirs, tris = _mesh_directions(n_lat, n_lon)
-    v = len(dirs)
-    pts = np.empty((n, v, 3))
-    for k in range(n):  # one support call per particle; the triangles are the same for all
-        shape = PolyEllipsoid(semi_axes[k])
-        pts[k] = np.asarray(shape.support(dirs), float) - np.asarray(shape.centroid)
-    pts = np.einsum("kij,kvj->kvi", rot, pts) + positions[:, None, :]
+    pts, tris = mesh_points(semi_axes, positions, orientations, n_lat, n_lon)
+    n, v = pts.shape[:2]
     polys = (tris[None] + v * np.arange(n)[:, None, None]).reshape(-1, 3)
     owner = np.repeat(np.arange(n), len(tris))
     data = {"id": np.arange(n)}
@@ -444,13 +465,8 @@ def write_vtk_particles(path, semi_axes, positions, orientations, cell_data=None
 
 def write_vtk_box(path, lo, hi, open_top: bool = True, binary: bool = True) -> None:
     """Legacy VTK PolyData of a box's faces (the container; the top face omitted if open)."""
-    lo, hi = np.asarray(lo, float), np.asarray(hi, float)
-    corners = np.array([[lo[0] if i & 1 == 0 else hi[0], lo[1] if i & 2 == 0 else hi[1],
-                         lo[2] if i & 4 == 0 else hi[2]] for i in range(8)])
-    faces = [(0, 2, 3, 1), (0, 1, 5, 4), (2, 6, 7, 3), (0, 4, 6, 2), (1, 3, 7, 5)]
-    if not open_top:
-        faces.append((4, 5, 7, 6))
-    _write_polydata(path, corners, np.asarray(faces), {}, title="polyell container", binary=binary)
+    corners, faces = box_faces(lo, hi, open_top)
+    _write_polydata(path, corners, faces, {}, title="polyell container", binary=binary)
 
 
 def _write_polydata(path, points, polys, cell_data: dict, title: str, binary: bool) -> None:

@@ -150,22 +150,11 @@ def write_particles(path, semi_axes, positions, orientations, fields=None, *, re
     (n, k) per-particle values (e.g. particle_fields()); "id" is added if absent.
     resolution: mesh_resolution(). precision: "float" (Float32 points) or "double". Values keep
     their dtype (float64 stays Float64: the fields are exact)."""
-    from polyell import PolyEllipsoid  # noqa: PLC0415
-
     if precision not in ("float", "double"):
         raise ValueError(f"precision must be 'float' or 'double', got {precision!r}")
     n_lat, n_lon = mesh_resolution(resolution)
-    a = np.asarray(semi_axes, float).reshape(-1, 6)
-    n = len(a)
-    x = np.asarray(positions, float).reshape(n, 3)
-    rot = io.quat_to_matrix(np.asarray(orientations, float).reshape(n, 4))
-    dirs, _ = io._mesh_directions(n_lat, n_lon)
-    v = len(dirs)
-    pts = np.empty((n, v, 3))
-    for k in range(n):  # one support call per particle; the strips are the same for all
-        s = PolyEllipsoid(a[k])
-        pts[k] = np.asarray(s.support(dirs), float) - np.asarray(s.centroid)
-    pts = np.einsum("kij,kvj->kvi", rot, pts) + x[:, None, :]
+    pts, _ = io.mesh_points(semi_axes, positions, orientations, n_lat, n_lon)
+    n, v = pts.shape[:2]
     cells = _cell_data(fields, n, n_lat)
     template = strips(n_lat, n_lon)
     conn = (template[None] + v * np.arange(n)[:, None, None]).reshape(-1)
@@ -187,14 +176,9 @@ def write_centers(path, positions, orientations, fields=None, *, compressor: str
 
 def write_box(path, lo, hi, open_top: bool = True, compressor: str | None = "zlib") -> int:
     """The container's faces (quads; the top omitted if open) as VTK XML PolyData."""
-    lo, hi = np.asarray(lo, float), np.asarray(hi, float)
-    corners = np.array([[lo[0] if i & 1 == 0 else hi[0], lo[1] if i & 2 == 0 else hi[1],
-                         lo[2] if i & 4 == 0 else hi[2]] for i in range(8)])
-    faces = [(0, 2, 3, 1), (0, 1, 5, 4), (2, 6, 7, 3), (0, 4, 6, 2), (1, 3, 7, 5)]
-    if not open_top:
-        faces.append((4, 5, 7, 6))
-    return _write_polydata(path, corners, "Polys", np.asarray(faces).reshape(-1), 4, {},
-                           compressor, 6, np.float64)
+    corners, faces = io.box_faces(lo, hi, open_top)
+    return _write_polydata(path, corners, "Polys", faces.reshape(-1), 4, {}, compressor, 6,
+                           np.float64)
 
 
 def _cell_data(fields, n: int, repeat: int) -> dict:
