@@ -77,7 +77,8 @@ def _check_summary(summary, method, n):
 def mc_dir(tmp_path_factory):
     out = tmp_path_factory.mktemp("mc")
     proc = yade(os.path.join(SCRIPTS, "mc_relax.py"), "--shape", "prolate", "--n", 14,
-                "--seed", 2, "--out", out, "--checkpoint-every", 100, "--quiet")
+                "--seed", 2, "--out", out, "--checkpoint-every", 100, "--vtk-every", 100,
+                "--vtk-resolution", 4, "--quiet")
     _ok(proc)
     return out
 
@@ -96,6 +97,20 @@ def test_mc_relax_outputs(mc_dir):
     assert len(c["i"]) > 0 and np.all(c["depth"] < 0.05)
     for f in ("particles.vtp", "scene.yade.gz", "checkpoint/packing.csv", "checkpoint/state.json"):
         assert (mc_dir / f).exists(), f
+    # The snapshots every 100 steps, listed in step order by the .pvd ParaView opens, each a
+    # complete file of the 14 particles at --vtk-resolution 4 (26 points each).
+    import xml.etree.ElementTree as ET
+
+    from polyell import vtkfiles
+
+    rows = ET.parse(mc_dir / "vtk" / "particles.pvd").getroot().findall("./Collection/DataSet")
+    steps = [int(r.get("timestep")) for r in rows]
+    assert len(rows) >= 2 and steps == sorted(steps) and steps[0] >= 100
+    assert len(rows) == summary["steps"] // 100
+    for r in rows:
+        d = vtkfiles.read_vtp(mc_dir / "vtk" / r.get("file"))
+        assert len(d["points"]) == 14 * 26 and sorted(set(d["data"]["id"].tolist())) == list(range(14))
+    assert summary["vtk_bytes"] == (mc_dir / "particles.vtp").stat().st_size
 
 
 def test_mc_resume_continues_from_checkpoint(mc_dir, tmp_path):
