@@ -45,7 +45,8 @@ COMPRESSORS = {
              lambda b: lzma.decompress(b, format=lzma.FORMAT_XZ)),
 }
 
-#: The per-particle fields written on the particles' points (name: meaning, SI units).
+#: The per-particle fields of particle_fields() (name: meaning, SI units): cell data on each
+#: particle's strips in particles.vtp, point data in centers.vtp.
 PARTICLE_FIELDS = {
     "id": "particle index (row of packing.csv)",
     "kind": "shape class: 0 sphere, 1 ellipsoid, 2 poly-ellipsoid (polyell.ShapeKind)",
@@ -208,6 +209,8 @@ def _write_polydata(path, points, kind: str, connectivity, width: int, cell_data
         raise ValueError(f"compressor must be one of {sorted(COMPRESSORS)} or None, got {compressor!r}")
     if not 0 <= int(level) <= 9:
         raise ValueError(f"compression level must be in [0, 9], got {level!r}")
+    if not np.little_endian:
+        raise RuntimeError("the VTK writer assumes a little-endian machine")
     n_points, n_cells = len(points), len(connectivity) // width
     itype = _index_type(max(len(connectivity), n_points))
     blocks, arrays = [], []
@@ -250,8 +253,6 @@ def _write_polydata(path, points, kind: str, connectivity, width: int, cell_data
             f'<{kind}>{conn_tag}{off_tag}</{kind}>\n</Piece>\n</PolyData>\n'
             f'<AppendedData encoding="raw">\n_').encode()
     tail = b"\n</AppendedData>\n</VTKFile>\n"
-    if not np.little_endian:
-        raise RuntimeError("the VTK writer assumes a little-endian machine")
     with io.atomic_write(path, "wb") as f:
         f.write(head)
         for b in blocks:

@@ -292,6 +292,7 @@ def deposition(semi_axes, positions, orientations, *, container, material=None, 
     from yade import utils, wrapper  # noqa: PLC0415
 
     from polyell.yade_bridge.bodies import body, frict_mat, resolved_material  # noqa: PLC0415
+    from polyell.yade_bridge.plugin import dt_safety as safety_of  # noqa: PLC0415
     from polyell.yade_bridge.plugin import engines  # noqa: PLC0415
 
     import polyell  # noqa: PLC0415
@@ -388,10 +389,7 @@ def deposition(semi_axes, positions, orientations, *, container, material=None, 
         loop = engines(gravity=g, damping=damping, law="yade" if representation == "yade-sphere" else law,
                        restitution=restitution, rolling_friction=rolling_friction or None,
                        rolling_damping=rolling_damping, verlet_dist=0.1 * float(np.min(a)))
-        safety = polyell._core.DEFAULT_DT_SAFETY if dt_safety is None else dt_safety
-        if not (0.0 < safety <= 1.0):
-            raise ValueError(f"dt_safety must be in (0, 1], got {dt_safety!r}")
-        dt = safety * m.rayleigh_time(float(np.min(a)))
+        dt = safety_of(dt_safety) * m.rayleigh_time(float(np.min(a)))
         law_name = type(loop[2].lawDispatcher.functors[0]).__name__
     for w in wall_ids:
         if w < len(O.bodies) and O.bodies[w] is not None:

@@ -13,7 +13,7 @@ import math
 
 import numpy as np
 
-__all__ = ["History", "engines", "plots", "require_plugin", "time_step"]
+__all__ = ["History", "dt_safety", "engines", "plots", "require_plugin", "time_step"]
 
 LAWS = ("polyell", "yade")
 
@@ -151,6 +151,18 @@ def engines(*, gravity=(0.0, 0.0, -9.81), damping: float = 0.0, law: str = "poly
     ]
 
 
+def dt_safety(safety: float | None = None) -> float:
+    """time_step's safety factor: polyell's DemScene dt_safety when None; ValueError outside
+    (0, 1]."""
+    import polyell  # noqa: PLC0415
+
+    if safety is None:
+        safety = polyell._core.DEFAULT_DT_SAFETY
+    if not (0.0 < safety <= 1.0):
+        raise ValueError(f"safety must be in (0, 1], got {safety!r}")
+    return safety
+
+
 def time_step(safety: float | None = None) -> float:
     """dt for the bodies in O.bodies, polyell's rule: safety x the Rayleigh time of the smallest
     semi-axis (or sphere radius) with its material (density, Young's modulus, Poisson's ratio);
@@ -159,10 +171,7 @@ def time_step(safety: float | None = None) -> float:
     import polyell  # noqa: PLC0415
     from yade import wrapper  # noqa: PLC0415
 
-    if safety is None:
-        safety = polyell._core.DEFAULT_DT_SAFETY
-    if not (0.0 < safety <= 1.0):
-        raise ValueError(f"safety must be in (0, 1], got {safety!r}")
+    safety = dt_safety(safety)
     dt = math.inf
     for b in wrapper.Omega().bodies:
         s = b.shape if b is not None else None
