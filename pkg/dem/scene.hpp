@@ -7,12 +7,13 @@
 //   1. kick + drift    v += F/m dt,  x += v dt;  L += T dt, q <- free rotation over dt
 //   2. broad phase     rebuilt when a body's swept distance since the last rebuild,
 //                      sum (|v| + r |omega|) dt, exceeds verlet_margin / 2
-//   3. contacts        per candidate pair / wall (parallel, results stored per contact):
+//   3. contacts        per candidate pair (chunks in parallel, results stored per contact):
 //                      narrow phase warm-started from the pair's last normal, contact law
-//   4. gather          per body (parallel), in a fixed order: F = m g + sum of its contacts,
-//                      then Cundall local damping F_k -= lambda |F_k| sign(v_k)
-//   5. bookkeeping     energies by fixed-chunk sums: results do not depend on thread count.
-// With one thread, 3-5 run as one pass (contact_pass_serial) in the same summation orders.
+//   4. bodies          per body (chunks in parallel): its walls, then in a fixed order
+//                      F = m g + sum of its contacts, then Cundall local damping
+//                      F_k -= lambda |F_k| sign(v_k)
+//   5. bookkeeping     energies summed per chunk of 3 and 4, the chunks added in order:
+//                      results do not depend on the thread count (one code path for all).
 // Damping forces and the tangential increment use the half-step velocities v(t - dt/2) (as
 // YADE); dissipated work is booked by the trapezoid rule over the last drift, which sums to
 // the work the leap-frog kicks actually did (see contact_law.hpp).
@@ -228,7 +229,7 @@ class DemScene {
     bool certified = false;
     double cert_gap = 0.0, cert_travel = 0.0;
   };
-  struct ContactOutput {  // what release(), the tallies and gather() read first: 64 bytes
+  struct ContactOutput {  // what release(), the tallies and the gathering read first: 64 bytes
     bool active = false, sliding = false, not_converged = false;
     bool cold = false;    // this step's query started without a warm-start normal
     int iterations = -1;  // Newton iterations of this step's query; -1: no query
@@ -261,10 +262,33 @@ class DemScene {
   void compute_forces(double dt_advance);
   void pair_contact(std::size_t p, double dt_advance);
   void wall_contacts(std::size_t i, double dt_advance);
-  struct Tally;  // sums of one contact pass (scene_forces.cpp)
-  void gather(double dt_advance);
+  /// The contact law on a touching pair (j: body B) or wall contact (j < 0: a wall, at rest),
+  /// r the kernel's answer, into the contact's history and output: the one kinematics of both.
+  void contact_force(PairState& state, ContactOutput& out, const ContactResult& r, std::size_t i,
+                     long j, double effective_radius, double effective_mass,
+                     double dt_advance) const;
+  struct Tally {  // sums of one chunk of the contact pass
+    double elastic = 0.0, damping = 0.0, friction = 0.0, local = 0.0;
+    long active = 0, not_converged = 0, queries = 0, iterations = 0, cold = 0;
+    Tally& operator+=(const Tally& o) {
+      elastic += o.elastic;
+      damping += o.damping;
+      friction += o.friction;
+      local += o.local;
+      active += o.active;
+      not_converged += o.not_converged;
+      queries += o.queries;
+      iterations += o.iterations;
+      cold += o.cold;
+      return *this;
+    }
+  };
+  /// Items per chunk of the contact pass: the unit of its parallel loops and of its sums.
+  static constexpr std::size_t kPassChunk = 256;
+  void pair_chunk(std::size_t c, double dt_advance, Tally& t);
+  /// Returns the lowest runaway body of the chunk, or size().
+  long body_chunk(std::size_t c, double dt_advance, Tally& t);
   bool finish_body(std::size_t i, Vec3 force, Vec3 torque, double dt_advance);
-  void contact_pass_serial(double dt_advance, Tally& sum, double& local);
   void release(PairState& state, ContactOutput& out, double dt_advance) const;
   /// Released with nothing left to book: release() would return at once.
   static bool quiet(const PairState& s, const ContactOutput& o) {
@@ -333,6 +357,7 @@ class DemScene {
   // Per candidate pair, rebuilt with the list: m* = m_A m_B / (m_A + m_B) and, for two
   // spheres, R* (their contact's effective radius is a constant of the pair).
   std::vector<double> pair_mass_, pair_radius_;
+  std::vector<Tally> chunk_tally_;  // per chunk of the last contact pass: pairs, then bodies
   bool need_rebuild_ = true;
 
   // Bookkeeping.

@@ -1,6 +1,8 @@
 // SPDX-License-Identifier: MIT
 // DemScene contact pass: narrow phase per candidate pair and wall, contact law, per-body
-// gathering in a fixed order, Cundall local damping, energy tallies.
+// gathering in a fixed order, Cundall local damping, energy tallies; one code path for any
+// number of threads (compute_forces).
+#include <algorithm>
 #include <cmath>
 #include <limits>
 
@@ -8,22 +10,6 @@
 #include "dem/scene.hpp"
 
 namespace polyell {
-
-struct DemScene::Tally {
-  double elastic = 0.0, damping = 0.0, friction = 0.0;
-  long active = 0, not_converged = 0, queries = 0, iterations = 0, cold = 0;
-  Tally& operator+=(const Tally& o) {
-    cold += o.cold;
-    queries += o.queries;
-    iterations += o.iterations;
-    elastic += o.elastic;
-    damping += o.damping;
-    friction += o.friction;
-    active += o.active;
-    not_converged += o.not_converged;
-    return *this;
-  }
-};
 
 namespace {
 
@@ -106,38 +92,50 @@ void DemScene::pair_contact(std::size_t p, double dt_advance) {
     }
     return;
   }
+  const double radius =
+      spheres ? pair_radius_[p]
+              : effective_radius(r.radius_a, r.radius_b, 1e-6 * std::min(bound_[i], bound_[j]));
+  contact_force(st, o, r, i, long(j), radius, pair_mass_[p], dt_advance);
+  o.not_converged = r.status == ContactStatus::NotConverged;
+  o.iterations = r.iterations;
+  o.cold = cold;
+}
+
+void DemScene::contact_force(PairState& st, ContactOutput& o, const ContactResult& r,
+                             std::size_t i, long j, double radius, double mass,
+                             double dt_advance) const {
+  // Body i is A; B is body j, or for j < 0 a wall: at rest, of infinite mass and arm.
   if (!st.active) {
     st.active = true;
     st.history = ContactHistory{};
   }
+  const bool wall = j < 0;
+  const std::size_t b = wall ? i : std::size_t(j);
   const Vec3 point = (r.point_a + r.point_b) * 0.5;
-  const Vec3 arm_a = point - pos_[i], arm_b = point - pos_[j];
+  const Vec3 arm_a = point - pos_[i], arm_b = point - pos_[b];
+  const Vec3 va = vel_[i] + cross(omega_half_[i], arm_a);
   ContactKinematics k;
   k.overlap = r.depth;
   k.normal = r.normal;
-  k.effective_radius =
-      spheres ? pair_radius_[p]
-              : effective_radius(r.radius_a, r.radius_b, 1e-6 * std::min(bound_[i], bound_[j]));
-  k.effective_mass = pair_mass_[p];
-  k.velocity = (vel_[j] + cross(omega_half_[j], arm_b)) - (vel_[i] + cross(omega_half_[i], arm_a));
+  k.effective_radius = radius;
+  k.effective_mass = mass;
+  k.velocity = wall ? -va : (vel_[b] + cross(omega_half_[b], arm_b)) - va;
   k.displacement = k.velocity * dt_advance;
-  k.spin = 0.5 * dot(omega_half_[i] + omega_half_[j], r.normal);
+  k.spin = 0.5 * dot(wall ? omega_half_[i] : omega_half_[i] + omega_half_[b], r.normal);
   if (law_.rolling().enabled()) {
-    const double la = norm(arm_a), lb = norm(arm_b);
-    k.angular_velocity = omega_half_[j] - omega_half_[i];
+    const double inf = std::numeric_limits<double>::infinity();
+    const double la = norm(arm_a), lb = wall ? inf : norm(arm_b);
+    k.angular_velocity = wall ? -omega_half_[i] : omega_half_[b] - omega_half_[i];
     k.rolling_radius = RollingResistance::radius(la, lb);
-    k.rolling_inertia = RollingResistance::inertia(mass_[i], la, mass_[j], lb);
+    k.rolling_inertia = RollingResistance::inertia(mass_[i], la, wall ? inf : mass_[b], lb);
   }
   ContactForces f;
   law_.evaluate(k, dt_advance, st.history, f);
   o.active = true;
   o.sliding = f.sliding;
-  o.not_converged = r.status == ContactStatus::NotConverged;
-  o.iterations = r.iterations;
-  o.cold = cold;
   o.force = f.force;
   o.torque_a = cross(arm_a, -f.force) - f.torque;
-  o.torque_b = cross(arm_b, f.force) + f.torque;
+  if (!wall) o.torque_b = cross(arm_b, f.force) + f.torque;
   o.point = point;
   o.normal = r.normal;
   o.depth = r.depth;
@@ -173,38 +171,8 @@ void DemScene::wall_contacts(std::size_t i, double dt_advance) {
       release(st, o, dt_advance);
       continue;
     }
-    if (!st.active) {
-      st.active = true;
-      st.history = ContactHistory{};
-    }
-    const Vec3 point = (r.point_a + r.point_b) * 0.5;
-    const Vec3 arm = point - pos_[i];
-    ContactKinematics k;
-    k.overlap = r.depth;
-    k.normal = r.normal;
-    k.effective_radius = effective_radius(r.radius_a, r.radius_b, 1e-6 * bound_[i]);
-    k.effective_mass = mass_[i];
-    k.velocity = -(vel_[i] + cross(omega_half_[i], arm));
-    k.displacement = k.velocity * dt_advance;
-    k.spin = 0.5 * dot(omega_half_[i], r.normal);
-    if (law_.rolling().enabled()) {  // the wall is B, at rest, of infinite mass and arm
-      const double la = norm(arm), inf = std::numeric_limits<double>::infinity();
-      k.angular_velocity = -omega_half_[i];
-      k.rolling_radius = RollingResistance::radius(la, inf);
-      k.rolling_inertia = RollingResistance::inertia(mass_[i], la, inf, inf);
-    }
-    ContactForces f;
-    law_.evaluate(k, dt_advance, st.history, f);
-    o.active = true;
-    o.sliding = f.sliding;
-    o.force = f.force;
-    o.torque_a = cross(arm, -f.force) - f.torque;
-    o.point = point;
-    o.normal = r.normal;
-    o.depth = r.depth;
-    o.elastic = f.elastic_energy;
-    o.damping_work = f.damping_work;
-    o.friction_work = f.friction_work;
+    contact_force(st, o, r, i, -1, effective_radius(r.radius_a, r.radius_b, 1e-6 * bound_[i]),
+                  mass_[i], dt_advance);
   }
 }
 
@@ -242,38 +210,6 @@ bool DemScene::finish_body(std::size_t i, Vec3 f, Vec3 t, double dt_advance) {
   return runaway(i);  // the blow-up check, while the body is in cache
 }
 
-void DemScene::gather(double dt_advance) {
-  const long n = static_cast<long>(size());
-  const std::size_t nw = container_.walls.size();
-  long bad = n;
-#ifdef _OPENMP
-#pragma omp parallel for schedule(static) num_threads(threads_) if (threads_ > 1) reduction(min : bad)
-#endif
-  for (long i = 0; i < n; ++i) {
-    Vec3 f = options_.gravity * mass_[i], t;
-    for (std::uint32_t e = body_start_[i]; e < body_start_[i + 1]; ++e) {
-      const std::uint32_t entry = body_entries_[e];
-      const ContactOutput& o = pair_out_[entry >> 1];
-      if (!o.active) continue;
-      if (entry & 1u) {
-        f += o.force;
-        t += o.torque_b;
-      } else {
-        f -= o.force;
-        t += o.torque_a;
-      }
-    }
-    for (std::size_t w = 0; w < nw; ++w) {
-      const ContactOutput& o = wall_out_[i * nw + w];
-      if (!o.active) continue;
-      f -= o.force;
-      t += o.torque_a;
-    }
-    if (finish_body(std::size_t(i), f, t, dt_advance)) bad = std::min(bad, i);
-  }
-  runaway_ = bad;
-}
-
 namespace {
 
 template <class Output, class Tally>
@@ -291,100 +227,76 @@ void tally(const Output& o, Tally& t) {
   ++t.active;
 }
 
-// Partial sums restarted every kSumChunk items and added in order: chunked_sum's result.
-template <class T>
-struct ChunkedTotal {
-  T total{}, part{};
-  void next(std::size_t item) {
-    if (item % kSumChunk == 0 && item > 0) flush();
-  }
-  void flush() {
-    total += part;
-    part = T{};
-  }
-};
-
 }  // namespace
 
-void DemScene::contact_pass_serial(double dt_advance, Tally& sum, double& local) {
-  // One pass over the pairs, then one over the bodies, reading each contact output once while
-  // it is in cache. A body's force is summed in gather()'s order (gravity, its pairs in pair
-  // order, its walls) and the tallies in chunked_sum's chunks: bitwise the parallel result.
-  const std::size_t n = size(), np = pairs_.size(), nw = container_.walls.size();
-  for (std::size_t i = 0; i < n; ++i) {
-    resultant_[i] = options_.gravity * mass_[i];
-    torque_[i] = Vec3{};
-  }
-  ChunkedTotal<Tally> pairs;
-  for (std::size_t p = 0; p < np; ++p) {
+void DemScene::pair_chunk(std::size_t c, double dt_advance, Tally& t) {
+  const std::size_t end = std::min(pairs_.size(), (c + 1) * kPassChunk);
+  for (std::size_t p = c * kPassChunk; p < end; ++p) {
     pair_contact(p, dt_advance);
-    const ContactOutput& o = pair_out_[p];
-    pairs.next(p);
-    tally(o, pairs.part);
-    if (!o.active) continue;
-    const std::uint32_t i = pairs_[p].i, j = pairs_[p].j;
-    resultant_[i] -= o.force;
-    torque_[i] += o.torque_a;
-    resultant_[j] += o.force;
-    torque_[j] += o.torque_b;
+    tally(pair_out_[p], t);  // while the output is in cache
   }
-  pairs.flush();
-  ChunkedTotal<Tally> walls;
-  ChunkedTotal<double> work;
-  std::size_t bad = n;
-  for (std::size_t i = 0; i < n; ++i) {
-    Vec3 f = resultant_[i], t = torque_[i];
+}
+
+long DemScene::body_chunk(std::size_t c, double dt_advance, Tally& t) {
+  // A body's force in a fixed order: gravity, its pairs in pair order, its walls in wall order.
+  const std::size_t end = std::min(size(), (c + 1) * kPassChunk), nw = container_.walls.size();
+  long bad = long(size());
+  for (std::size_t i = c * kPassChunk; i < end; ++i) {
     if (nw > 0) wall_contacts(i, dt_advance);
+    Vec3 f = options_.gravity * mass_[i], tq;
+    for (std::uint32_t e = body_start_[i]; e < body_start_[i + 1]; ++e) {
+      const std::uint32_t entry = body_entries_[e];
+      const ContactOutput& o = pair_out_[entry >> 1];
+      if (!o.active) continue;
+      if (entry & 1u) {
+        f += o.force;
+        tq += o.torque_b;
+      } else {
+        f -= o.force;
+        tq += o.torque_a;
+      }
+    }
     for (std::size_t w = 0; w < nw; ++w) {
-      walls.next(i * nw + w);
       // A wall certified out of reach has a quiet output: it would add +0 and no counts.
       if (travel_[i] < wall_clear_[i * nw + w]) continue;
       const ContactOutput& o = wall_out_[i * nw + w];
-      tally(o, walls.part);
+      tally(o, t);
       if (!o.active) continue;
       f -= o.force;
-      t += o.torque_a;
+      tq += o.torque_a;
     }
-    if (finish_body(i, f, t, dt_advance) && bad == n) bad = i;
-    work.next(i);
-    work.part += local_work_[i];
+    if (finish_body(i, f, tq, dt_advance) && bad == long(size())) bad = long(i);
+    t.local += local_work_[i];
   }
-  runaway_ = long(bad);
-  walls.flush();
-  work.flush();
-  sum = pairs.total;
-  sum += walls.total;
-  local = work.total;
+  return bad;
 }
 
 void DemScene::compute_forces(double dt_advance) {
+  // One pass, whatever the thread count: the pairs in chunks (narrow phase, law, tallies),
+  // then the bodies in chunks (walls, forces gathered, damping). Each chunk's tallies are one
+  // sequential sum, the chunks' sums are added in chunk order: the same bits on any number of
+  // threads, and on one thread the loops a serial pass would run.
+  const std::size_t pair_chunks = (pairs_.size() + kPassChunk - 1) / kPassChunk;
+  const std::size_t body_chunks = (size() + kPassChunk - 1) / kPassChunk;
+  chunk_tally_.assign(pair_chunks + body_chunks, Tally{});  // capacity kept: no allocation
+  Tally* part = chunk_tally_.data();
+  const long npc = long(pair_chunks), nbc = long(body_chunks);
+  POLYELL_PARALLEL_FOR_CHUNKS(threads_)
+  for (long c = 0; c < npc; ++c) pair_chunk(std::size_t(c), dt_advance, part[c]);
+  long bad = long(size());
+#ifdef _OPENMP
+#pragma omp parallel for schedule(dynamic, 1) num_threads(threads_) if (threads_ > 1) reduction(min : bad)
+#endif
+  for (long c = 0; c < nbc; ++c) bad = std::min(bad, body_chunk(std::size_t(c), dt_advance, part[npc + c]));
+  runaway_ = bad;
   Tally sum;
-  double local = 0.0;
-  if (threads_ == 1) {
-    contact_pass_serial(dt_advance, sum, local);
-  } else {
-    const long np = static_cast<long>(pairs_.size());
-    const long n = static_cast<long>(size());
-    POLYELL_PARALLEL_FOR_DYNAMIC(threads_)
-    for (long p = 0; p < np; ++p) pair_contact(std::size_t(p), dt_advance);
-    if (!container_.walls.empty()) {
-      POLYELL_PARALLEL_FOR(threads_)
-      for (long i = 0; i < n; ++i) wall_contacts(std::size_t(i), dt_advance);
-    }
-    gather(dt_advance);
-    sum = chunked_sum<Tally>(pair_out_.size(), threads_,
-                             [&](std::size_t p, Tally& t) { tally(pair_out_[p], t); });
-    sum += chunked_sum<Tally>(wall_out_.size(), threads_,
-                              [&](std::size_t k, Tally& t) { tally(wall_out_[k], t); });
-    local = chunked_sum<double>(size(), threads_,
-                                [&](std::size_t i, double& t) { t += local_work_[i]; });
-  }
+  for (const Tally& t : chunk_tally_) sum += t;
   elastic_ = sum.elastic;
   active_contacts_ = std::size_t(sum.active);
   if (dt_advance > 0.0) {
     dissipated_.dissipated_damping += sum.damping;
     dissipated_.dissipated_friction += sum.friction;
-    dissipated_.dissipated_local += local;
+    dissipated_.dissipated_local += sum.local;
     stats_.not_converged += sum.not_converged;
     stats_.narrow_queries += sum.queries;
     stats_.newton_iterations += sum.iterations;

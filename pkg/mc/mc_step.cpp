@@ -72,13 +72,6 @@ inline void add_normal(Mat3& nn, const Vec3& t) {
   if (t2 > 0.0) nn = nn + outer(t, t) * (1.0 / t2);
 }
 
-// h(d) = sqrt(sum_k a_k(sign d_k)^2 d_k^2) for unit d in the shape frame, written as
-// PolyEllipsoid::support_value is, so the boxes below are bitwise those of PolyEllipsoid::aabb.
-inline double support_local(const std::array<double, 6>& a, const Vec3& d) {
-  const double ax = a[0 + !(d.x >= 0.0)], ay = a[2 + !(d.y >= 0.0)], az = a[4 + !(d.z >= 0.0)];
-  return std::sqrt(ax * ax * d.x * d.x + ay * ay * d.y * d.y + az * az * d.z * d.z);
-}
-
 }  // namespace
 
 Vec3 MonteCarloPacking::image_offset(const std::int8_t shift[3]) const {
@@ -134,11 +127,11 @@ void MonteCarloPacking::update_poses() {
     ball_[i] = {o.x, o.y, o.z, bound_[i]};
     if (rotation) mobility_[i] = r * inv_inertia_local_[i] * r.transposed();
     // PolyEllipsoid::aabb inlined: world axis e_k in the shape frame is row k of R.
-    const std::array<double, 6>& a = shapes_[i].semi_axes();
+    const PolyEllipsoid& shape = shapes_[i];
     for (int k = 0; k < 3; ++k) {
       const Vec3 e{r(k, 0), r(k, 1), r(k, 2)};
-      box.hi[k] = o[k] + support_local(a, e);
-      box.lo[k] = o[k] - support_local(a, -e);
+      box.hi[k] = o[k] + shape.support_value(e);
+      box.lo[k] = o[k] - shape.support_value(-e);
     }
   }
 }
@@ -268,7 +261,7 @@ void MonteCarloPacking::merge_pairs(double margin) {
 }
 
 inline double MonteCarloPacking::support(std::size_t i, const Vec3& n) const {
-  return dot(n, origin_[i]) + support_local(shapes_[i].semi_axes(), rot_[i].transpose_times(n));
+  return dot(n, origin_[i]) + shapes_[i].support_value(rot_[i].transpose_times(n));
 }
 
 bool MonteCarloPacking::separated(const Pair& p, const Vec3& offset) const {

@@ -120,11 +120,6 @@ Vec3 PolyEllipsoid::support(const Vec3& d) const {
   return md / h;
 }
 
-double PolyEllipsoid::support_value(const Vec3& d) const {
-  const double ax = side(a_, 0, d.x), ay = side(a_, 1, d.y), az = side(a_, 2, d.z);
-  return std::sqrt(ax * ax * d.x * d.x + ay * ay * d.y * d.y + az * az * d.z * d.z);
-}
-
 Vec3 PolyEllipsoid::normal_at(const Vec3& p) const {
   const double ax = side(a_, 0, p.x), ay = side(a_, 1, p.y), az = side(a_, 2, p.z);
   return normalized(Vec3{p.x / (ax * ax), p.y / (ay * ay), p.z / (az * az)});

@@ -17,6 +17,7 @@
 #pragma once
 
 #include <array>
+#include <cmath>
 #include <stdexcept>
 #include <string>
 
@@ -75,8 +76,12 @@ class PolyEllipsoid {
 
   /// Support point in direction d (shape frame, any non-zero length).
   Vec3 support(const Vec3& d) const;
-  /// Support function h(d) = max_{p in shape} d . p for unit d.
-  double support_value(const Vec3& d) const;
+  /// Support function h(d) = max_{p in shape} d . p for unit d (inline: both engines' boxes and
+  /// separation certificates evaluate it per pair and step).
+  double support_value(const Vec3& d) const {
+    const double ax = a_[0 + !(d.x >= 0.0)], ay = a_[2 + !(d.y >= 0.0)], az = a_[4 + !(d.z >= 0.0)];
+    return std::sqrt(ax * ax * d.x * d.x + ay * ay * d.y * d.y + az * az * d.z * d.z);
+  }
   /// Outward unit normal at a surface point p (shape frame).
   Vec3 normal_at(const Vec3& p) const;
   /// Point on the surface where the outward normal is n (same as support(n)).
