@@ -112,6 +112,19 @@ struct EnergyBudget {
   }
 };
 
+/// f(name, value) for each term of the budget, then ("total", total()): the one list of the
+/// names that the bindings (pybind11, YADE) turn into dicts.
+template <class F>
+void for_each_term(const EnergyBudget& e, F f) {
+  f("kinetic", e.kinetic);
+  f("potential", e.potential);
+  f("elastic", e.elastic);
+  f("dissipated_damping", e.dissipated_damping);
+  f("dissipated_friction", e.dissipated_friction);
+  f("dissipated_local", e.dissipated_local);
+  f("total", e.total());
+}
+
 /// A contact of the current state (overlap > 0).
 struct ContactRecord {
   long i = 0, j = 0;  // bodies; j = -1 - k for wall k

@@ -179,14 +179,7 @@ boost::python::dict PolyEllipsoidDeposition::energy_py() const
 {
 	boost::python::dict d;
 	if (!dem) return d;
-	const polyell::EnergyBudget e = dem->energy();
-	d["kinetic"]             = e.kinetic;
-	d["potential"]           = e.potential;
-	d["elastic"]             = e.elastic;
-	d["dissipated_damping"]  = e.dissipated_damping;
-	d["dissipated_friction"] = e.dissipated_friction;
-	d["dissipated_local"]    = e.dissipated_local;
-	d["total"]               = e.total();
+	polyell::for_each_term(dem->energy(), [&](const char* name, double value) { d[name] = value; });
 	return d;
 }
 

@@ -49,13 +49,7 @@ pyb::array_t<double> rows3(std::size_t n, F f) {
 
 pyb::dict energy_dict(const EnergyBudget& e) {
   pyb::dict d;
-  d["kinetic"] = e.kinetic;
-  d["potential"] = e.potential;
-  d["elastic"] = e.elastic;
-  d["dissipated_damping"] = e.dissipated_damping;
-  d["dissipated_friction"] = e.dissipated_friction;
-  d["dissipated_local"] = e.dissipated_local;
-  d["total"] = e.total();
+  for_each_term(e, [&](const char* name, double value) { d[name] = value; });
   return d;
 }
 
