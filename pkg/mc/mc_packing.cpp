@@ -1,6 +1,6 @@
 // SPDX-License-Identifier: MIT
 // Set-up, driver and queries of the Monte Carlo packing; the phases of one step are in
-// mc_step.cpp.
+// mc_neighbours.cpp (neighbour finding) and mc_step.cpp (evaluation, moves, growth).
 #include "mc/mc_packing.hpp"
 
 #include <algorithm>

@@ -150,7 +150,7 @@ class MonteCarloPacking {
   std::vector<std::uint32_t> morton_order() const;
   void set_order(const std::vector<std::uint32_t>& user_of);
   void check_box() const;
-  // Phases of a step (mc_step.cpp).
+  // Phases of a step: neighbour finding (mc_neighbours.cpp), evaluation and moves (mc_step.cpp).
   void update_poses();
   void find_candidates(double margin, std::vector<CandidatePair>& out);
   void merge_pairs(double margin);

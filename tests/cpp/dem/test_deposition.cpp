@@ -6,6 +6,7 @@
 #include <chrono>
 #include <cmath>
 #include <random>
+#include <string>
 
 #include "dem/placement.hpp"
 #include "dem/scene.hpp"
@@ -65,24 +66,29 @@ TEST(Placement, RejectsParticlesWiderThanTheContainer) {
 }
 
 TEST(Scene, ResultsDoNotDependOnThreadCount) {
-  // Soft material: a large time step, so the column collapses within a few hundred steps.
-  const auto shapes = mixed(150, 5);
+  // Soft material: a large time step, so the column collapses within a few hundred steps. More
+  // bodies than one chunk of the contact pass (256), so both of its loops run on two threads.
+  const auto shapes = mixed(400, 5);
   SceneOptions o1, o2;
   o1.threads = 1;
   o2.threads = 2;
   Material soft = test::material();
   soft.young = 1e7;
-  DemScene a = deposition_scene(shapes, soft, 6.0, 7, o1);
-  DemScene b = deposition_scene(shapes, soft, 6.0, 7, o2);
-  a.step(600);
-  b.step(600);
-  ASSERT_GT(a.contacts().size(), 100u);
-  for (std::size_t i = 0; i < shapes.size(); ++i) {
-    ASSERT_EQ(a.centroid(i).x, b.centroid(i).x) << i;
-    ASSERT_EQ(a.centroid(i).z, b.centroid(i).z) << i;
-    ASSERT_EQ(a.orientation(i).w, b.orientation(i).w) << i;
-  }
-  EXPECT_EQ(a.energy().dissipated_friction, b.energy().dissipated_friction);
+  DemScene a = deposition_scene(shapes, soft, 8.0, 7, o1);
+  DemScene b = deposition_scene(shapes, soft, 8.0, 7, o2);
+  a.step(500);
+  b.step(500);
+  ASSERT_GT(a.contacts().size(), 300u);
+  // The whole dynamic state (poses, momenta, contact histories, caches, energy tallies).
+  EXPECT_TRUE(a.save_state() == b.save_state());
+  for_each_term(a.energy(), [&, e = b.energy()](const char* name, double value) {
+    for_each_term(e, [&](const char* other, double v) {
+      if (std::string(name) == other) {
+        EXPECT_EQ(value, v) << name;
+      }
+    });
+  });
+  EXPECT_EQ(a.stats().newton_iterations, b.stats().newton_iterations);
 }
 
 TEST(Scene, BadParametersAreRejectedByName) {
