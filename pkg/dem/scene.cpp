@@ -79,12 +79,11 @@ DemScene::DemScene(std::vector<PolyEllipsoid> shapes, const std::vector<Vec3>& c
                    const std::vector<Quat>& orientations, const Material& material,
                    const Container& container, const SceneOptions& options,
                    const std::vector<std::size_t>* order)
-    : shape_(std::move(shapes)),
-      material_(material),
+    : material_(material),
       law_(material),
       container_(container),
       options_(options) {
-  const std::size_t n = shape_.size();
+  const std::size_t n = shapes.size();
   if (n == 0) reject("a DEM scene needs at least one particle");
   check_count(centroids.size(), n, "positions");
   check_count(orientations.size(), n, "orientations");
@@ -100,69 +99,22 @@ DemScene::DemScene(std::vector<PolyEllipsoid> shapes, const std::vector<Vec3>& c
     user_q[u] = validate_pose(centroids[u], orientations[u], which.c_str());
   }
   if (order) {  // a snapshot's order (load_state), already checked to be a permutation
-    user_of_ = *order;
-    internal_of_.resize(n);
-    for (std::size_t k = 0; k < n; ++k) internal_of_[user_of_[k]] = k;
+    bodies_.user_of = *order;
+    bodies_.internal_of.resize(n);
+    for (std::size_t k = 0; k < n; ++k) bodies_.internal_of[bodies_.user_of[k]] = k;
   } else {
     build_order(centroids);
   }
   {
     std::vector<PolyEllipsoid> sorted;
     sorted.reserve(n);
-    for (std::size_t k = 0; k < n; ++k) sorted.push_back(std::move(shape_[user_of_[k]]));
-    shape_ = std::move(sorted);
+    for (std::size_t k = 0; k < n; ++k) sorted.push_back(std::move(shapes[bodies_.user_of[k]]));
+    bodies_.init(std::move(sorted), material_, centroids, user_q);
   }
-
-  mass_.resize(n);
-  inv_mass_.resize(n);
-  bound_.resize(n);
-  sweep_radius_.resize(n);
-  inv_inertia_.resize(n);
-  centroid_local_.resize(n);
-  principal_in_shape_.resize(n);
-  isotropic_.resize(n);
-  sphere_.resize(n);
-  blocked_.assign(n, 0);
-  pos_.resize(n);
-  for (std::size_t k = 0; k < n; ++k) pos_[k] = centroids[user_of_[k]];
-  vel_.assign(n, Vec3{});
-  ang_mom_.assign(n, Vec3{});
-  q_principal_.resize(n);
-  q_shape_.resize(n);
-  origin_.resize(n);
-  omega_half_.assign(n, Vec3{});
-  sweep_.assign(n, 0.0);
-  travel_.assign(n, 0.0);
-  resultant_.assign(n, Vec3{});
-  force_.assign(n, Vec3{});
-  torque_.assign(n, Vec3{});
-  local_work_.assign(n, 0.0);
-  local_force_.assign(n, Vec3{});
-  local_torque_.assign(n, Vec3{});
-
   dt_crit_ = std::numeric_limits<double>::infinity();
-  std::vector<double> bounds(n);
-  for (std::size_t i = 0; i < n; ++i) {
-    const PolyEllipsoid& s = shape_[i];
-    mass_[i] = s.volume() * material_.density;
-    inv_mass_[i] = 1.0 / mass_[i];
-    const Vec3 moments = s.principal_moments() * material_.density;
-    inv_inertia_[i] = {1.0 / moments.x, 1.0 / moments.y, 1.0 / moments.z};
-    isotropic_[i] = (moments.z - moments.x) <= 1e-12 * moments.z;
-    const Vec3& c = s.centroid();
-    sphere_[i] = isotropic_[i] && s.kind() == ShapeKind::Sphere && c.x == 0.0 && c.y == 0.0 && c.z == 0.0;
-    centroid_local_[i] = s.centroid();
-    principal_in_shape_[i] = Quat::from_matrix(s.principal_axes());
-    bound_[i] = s.bounding_radius();
-    // Rotation about the centroid moves the surface by at most this per radian (0: sphere).
-    sweep_radius_[i] = s.kind() == ShapeKind::Sphere ? 0.0 : s.bounding_radius() + norm(s.centroid());
-    bounds[i] = bound_[i];
-    dt_crit_ = std::min(dt_crit_, material_.rayleigh_time(s.min_semi_axis()));
-    const Quat q = user_q[user_of_[i]];
-    q_shape_[i] = q;
-    q_principal_[i] = (q * principal_in_shape_[i]).normalized();
-  }
-  spheres_only_ = std::all_of(sphere_.begin(), sphere_.end(), [](unsigned char s) { return s != 0; });
+  std::vector<double> bounds(bodies_.bound);
+  for (std::size_t i = 0; i < n; ++i)
+    dt_crit_ = std::min(dt_crit_, material_.rayleigh_time(bodies_.shape[i].min_semi_axis()));
   // Hertz estimate for beds under gravity: the smallest particle at the floor of a box carries
   // about p (2 r)^2, p = rho |g| V / A; its tangential-rotational mode (k_t ~ k_n, effective
   // mass m / 3.5 for a sphere) then oscillates at omega = sqrt(3.5 k_n / m). Soft materials
@@ -170,9 +122,9 @@ DemScene::DemScene(std::vector<PolyEllipsoid> shapes, const std::vector<Vec3>& c
   if (container_.is_box && norm(options_.gravity) > 0.0) {
     double volume = 0.0, r_min = std::numeric_limits<double>::infinity(), m_min = r_min;
     for (std::size_t i = 0; i < n; ++i) {
-      volume += shape_[i].volume();
-      r_min = std::min(r_min, shape_[i].min_semi_axis());
-      m_min = std::min(m_min, mass_[i]);
+      volume += bodies_.shape[i].volume();
+      r_min = std::min(r_min, bodies_.shape[i].min_semi_axis());
+      m_min = std::min(m_min, bodies_.mass[i]);
     }
     const double area = (container_.hi.x - container_.lo.x) * (container_.hi.y - container_.lo.y);
     const double load = material_.density * norm(options_.gravity) * volume / area * 4.0 * r_min * r_min;
@@ -190,30 +142,27 @@ DemScene::DemScene(std::vector<PolyEllipsoid> shapes, const std::vector<Vec3>& c
   if (options_.runaway_speed > 0.0) {
     runaway_speed_ = options_.runaway_speed;
   } else {
-    Vec3 lo = pos_[0], hi = pos_[0];
+    Vec3 lo = bodies_.pos[0], hi = bodies_.pos[0];
     double bmax = 0.0;
     for (std::size_t i = 0; i < n; ++i) {
       for (int k = 0; k < 3; ++k) {
-        lo[k] = std::min(lo[k], pos_[i][k]);
-        hi[k] = std::max(hi[k], pos_[i][k]);
+        lo[k] = std::min(lo[k], bodies_.pos[i][k]);
+        hi[k] = std::max(hi[k], bodies_.pos[i][k]);
       }
-      bmax = std::max(bmax, bound_[i]);
+      bmax = std::max(bmax, bodies_.bound[i]);
     }
     const double span = norm(hi - lo) + 4.0 * bmax;
     runaway_speed_ = 20.0 * (std::sqrt(2.0 * norm(options_.gravity) * span) + 1.0);
   }
 
-  const std::size_t nw = container_.walls.size();
-  wall_state_.assign(n * nw, PairState{});
-  wall_out_.assign(n * nw, ContactOutput{});
-  wall_clear_.assign(n * nw, -std::numeric_limits<double>::infinity());
-  for (std::size_t i = 0; i < n; ++i) update_derived(i);
+  contacts_.init(n, container_.walls.size());
+  for (std::size_t i = 0; i < n; ++i) bodies_.update_derived(i);
   rebuild();
   compute_forces(0.0);
   // Leap-frog start: v(-dt/2) = v(0) - a(0) dt/2 (exact for constant acceleration).
   for (std::size_t i = 0; i < n; ++i) {
-    vel_[i] = vel_[i] - force_[i] * (inv_mass_[i] * 0.5 * dt_);
-    ang_mom_[i] = ang_mom_[i] - torque_[i] * (0.5 * dt_);
+    bodies_.vel[i] = bodies_.vel[i] - bodies_.force[i] * (bodies_.inv_mass[i] * 0.5 * dt_);
+    bodies_.ang_mom[i] = bodies_.ang_mom[i] - bodies_.torque[i] * (0.5 * dt_);
   }
   // The first neighbour list is checked like every later one (a deep overlap in the start
   // makes a contact stiffer than the Hertz estimate above).
@@ -239,11 +188,11 @@ void DemScene::build_order(const std::vector<Vec3>& centroids) {
       hi[a] = std::max(hi[a], c[a]);
     }
   const std::vector<std::uint32_t> order = morton_order(centroids, lo, hi - lo);
-  user_of_.resize(n);
-  internal_of_.resize(n);
+  bodies_.user_of.resize(n);
+  bodies_.internal_of.resize(n);
   for (std::size_t k = 0; k < n; ++k) {
-    user_of_[k] = order[k];
-    internal_of_[order[k]] = k;
+    bodies_.user_of[k] = order[k];
+    bodies_.internal_of[order[k]] = k;
   }
 }
 
@@ -255,8 +204,8 @@ void DemScene::reset_energy_reference() {
   if (g > 0.0) {
     const Vec3 up = options_.gravity * (-1.0 / g);
     double h_min = std::numeric_limits<double>::infinity();
-    for (const Vec3& x : pos_) h_min = std::min(h_min, dot(up, x));
-    for (std::size_t i = 0; i < size(); ++i) scale += mass_[i] * g * (dot(up, pos_[i]) - h_min);
+    for (const Vec3& x : bodies_.pos) h_min = std::min(h_min, dot(up, x));
+    for (std::size_t i = 0; i < size(); ++i) scale += bodies_.mass[i] * g * (dot(up, bodies_.pos[i]) - h_min);
   }
   energy_scale_ = scale;
 }
@@ -264,8 +213,8 @@ void DemScene::reset_energy_reference() {
 void DemScene::change_dt(double dt) {
   // Keep the on-step velocities: v(t - dt/2) is re-centred for the new step.
   for (std::size_t i = 0; i < size(); ++i) {
-    vel_[i] += force_[i] * (inv_mass_[i] * 0.5 * (dt_ - dt));
-    if (!blocked_[i]) ang_mom_[i] += torque_[i] * (0.5 * (dt_ - dt));
+    bodies_.vel[i] += bodies_.force[i] * (bodies_.inv_mass[i] * 0.5 * (dt_ - dt));
+    if (!bodies_.blocked[i]) bodies_.ang_mom[i] += bodies_.torque[i] * (0.5 * (dt_ - dt));
   }
   dt_ = dt;
 }
@@ -274,20 +223,20 @@ double DemScene::contact_stability_dt(std::string* culprit) const {
   // Mobility of body b at arm d (centroid -> contact point) along u: 1/m + (d x u)^T I^-1 (d x u);
   // its largest value over u is 1/m + the larger root of the rank-2 part (closed form).
   const auto along = [&](std::size_t b, const Vec3& d, const Vec3& u) {
-    if (sweep_radius_[b] == 0.0 || blocked_[b]) return inv_mass_[b];  // sphere: no lever arm
-    const Vec3 c = q_principal_[b].inverse_rotate(cross(d, u));
-    const Vec3& a = inv_inertia_[b];
-    return inv_mass_[b] + a.x * c.x * c.x + a.y * c.y * c.y + a.z * c.z * c.z;
+    if (bodies_.sweep_radius[b] == 0.0 || bodies_.blocked[b]) return bodies_.inv_mass[b];  // sphere: no lever arm
+    const Vec3 c = bodies_.q_principal[b].inverse_rotate(cross(d, u));
+    const Vec3& a = bodies_.inv_inertia[b];
+    return bodies_.inv_mass[b] + a.x * c.x * c.x + a.y * c.y * c.y + a.z * c.z * c.z;
   };
   const auto largest = [&](std::size_t b, const Vec3& d) {
-    const Vec3& a = inv_inertia_[b];
-    if (blocked_[b]) return inv_mass_[b];
-    const Vec3 e = q_principal_[b].inverse_rotate(d);
+    const Vec3& a = bodies_.inv_inertia[b];
+    if (bodies_.blocked[b]) return bodies_.inv_mass[b];
+    const Vec3 e = bodies_.q_principal[b].inverse_rotate(d);
     // C = |e|^2 A - (A^1/2 e)(A^1/2 e)^T has the same non-zero eigenvalues as [e]x^T A [e]x.
     const double e2 = norm2(e);
     const double t = e2 * (a.x + a.y + a.z) - (a.x * e.x * e.x + a.y * e.y * e.y + a.z * e.z * e.z);
     const double s2 = e2 * (a.x * a.y * e.z * e.z + a.x * a.z * e.y * e.y + a.y * a.z * e.x * e.x);
-    return inv_mass_[b] + 0.5 * (t + std::sqrt(std::max(0.0, t * t - 4.0 * s2)));
+    return bodies_.inv_mass[b] + 0.5 * (t + std::sqrt(std::max(0.0, t * t - 4.0 * s2)));
   };
   // Rolling spring (when on): a pure couple, so its mode is angular only, lambda_r = k_r x (the
   // largest principal 1/I of each body). Its dashpot is 2 eta_r sqrt(I_r k_r) with I_r from
@@ -301,8 +250,8 @@ double DemScene::contact_stability_dt(std::string* culprit) const {
   const double g_normal = margin(zeta);
   const RollingResistance& rolling = law_.rolling();
   const auto max_inv_inertia = [&](std::size_t b) {
-    if (blocked_[b]) return 0.0;
-    const Vec3& a = inv_inertia_[b];
+    if (bodies_.blocked[b]) return 0.0;
+    const Vec3& a = bodies_.inv_inertia[b];
     return std::max(a.x, std::max(a.y, a.z));
   };
   const auto rolling_mode = [&](double kr, double mobility, double inertia) {
@@ -325,30 +274,30 @@ double DemScene::contact_stability_dt(std::string* culprit) const {
     worst_i = i, worst_j = j, worst_depth = depth, worst_kn = kn;
     worst_rolling = lambda_rolling > lambda;
   };
-  for (std::size_t p = 0; p < pairs_.size(); ++p) {
-    const ContactOutput& o = pair_out_[p];
+  for (std::size_t p = 0; p < contacts_.pairs.size(); ++p) {
+    const ContactOutput& o = contacts_.pair_out[p];
     if (!o.active) continue;
-    const std::size_t i = pairs_[p].i, j = pairs_[p].j;
-    const ContactHistory& h = pair_state_[p].history;
+    const std::size_t i = contacts_.pairs[p].i, j = contacts_.pairs[p].j;
+    const ContactHistory& h = contacts_.pair_state[p].history;
     const double kt = h.stiffness, kn = kt / ratio;
-    const Vec3 di = o.point - pos_[i], dj = o.point - pos_[j];
+    const Vec3 di = o.point - bodies_.pos[i], dj = o.point - bodies_.pos[j];
     const double normal = kn * (along(i, di, o.normal) + along(j, dj, o.normal));
     const double tangential = kt * (largest(i, di) + largest(j, dj));
     const double roll =
         rolling_mode(h.rolling_stiffness, max_inv_inertia(i) + max_inv_inertia(j),
-                     RollingResistance::inertia(mass_[i], norm(di), mass_[j], norm(dj)));
+                     RollingResistance::inertia(bodies_.mass[i], norm(di), bodies_.mass[j], norm(dj)));
     consider(std::max(normal, tangential), roll, long(i), long(j), o.depth, kn);
   }
   const std::size_t nw = container_.walls.size();
   for (std::size_t i = 0; i < size(); ++i)
     for (std::size_t k = 0; k < nw; ++k) {
-      const ContactOutput& o = wall_out_[i * nw + k];
+      const ContactOutput& o = contacts_.wall_out[i * nw + k];
       if (!o.active) continue;
-      const ContactHistory& h = wall_state_[i * nw + k].history;
+      const ContactHistory& h = contacts_.wall_state[i * nw + k].history;
       const double kt = h.stiffness, kn = kt / ratio;
-      const Vec3 d = o.point - pos_[i];
+      const Vec3 d = o.point - bodies_.pos[i];
       const double roll = rolling_mode(h.rolling_stiffness, max_inv_inertia(i),
-                                       RollingResistance::inertia(mass_[i], norm(d), inf, inf));
+                                       RollingResistance::inertia(bodies_.mass[i], norm(d), inf, inf));
       consider(std::max(kn * along(i, d, o.normal), kt * largest(i, d)), roll, long(i),
                -1 - long(k), o.depth, kn);
     }
@@ -392,15 +341,15 @@ bool DemScene::check_guards() {
       std::size_t hot = 0;
       double hot_e = -1.0;
       for (std::size_t i = 0; i < size(); ++i) {
-        const double ek = 0.5 * mass_[i] * norm2(body_velocity(i));
+        const double ek = 0.5 * bodies_.mass[i] * norm2(bodies_.velocity(i, dt_));
         if (ek > hot_e) hot_e = ek, hot = i;
       }
       std::ostringstream msg;
       msg << "blow_up: runaway energy: the total energy rose by " << gain << " J ("
           << gain / energy_scale_ << " x the " << energy_scale_ << " J available at the start) by step "
           << iteration_ << " (t = " << time_ << " s); most energetic particle " << user_id(hot)
-          << ": position " << vec_text(pos_[hot]) << ", velocity " << vec_text(body_velocity(hot))
-          << ", angular velocity " << vec_text(body_angular_velocity(hot));
+          << ": position " << vec_text(bodies_.pos[hot]) << ", velocity " << vec_text(bodies_.velocity(hot, dt_))
+          << ", angular velocity " << vec_text(bodies_.angular_velocity(hot, dt_));
       stop_reason_ = StopReason::BlowUp;
       stop_message_ = msg.str();
       return true;
@@ -415,9 +364,9 @@ void DemScene::validate_state() const {
   const Vec3& hi = container_.hi;
   const char* axis = "xyz";
   for (std::size_t u = 0; u < size(); ++u) {  // in user order: the first bad one is named
-    const std::size_t i = internal_of_[u];
-    const Quat q = shape_orientation(i);
-    const Aabb box = shape_[i].aabb(pos_[i] - q.rotate(centroid_local_[i]), q);
+    const std::size_t i = bodies_.internal_of[u];
+    const Quat q = bodies_.shape_orientation(i);
+    const Aabb box = bodies_.shape[i].aabb(bodies_.pos[i] - q.rotate(bodies_.centroid_local[i]), q);
     for (int k = 0; k < 2; ++k) {
       if (box.hi[k] - box.lo[k] > hi[k] - lo[k]) {
         std::ostringstream msg;
@@ -426,7 +375,7 @@ void DemScene::validate_state() const {
         reject(msg.str());
       }
     }
-    const Vec3& c = pos_[i];
+    const Vec3& c = bodies_.pos[i];
     if (c.x < lo.x || c.x > hi.x || c.y < lo.y || c.y > hi.y || c.z < lo.z) {
       std::ostringstream msg;
       msg << "particle " << u << " centroid " << vec_text(c) << " is outside the container "
@@ -434,12 +383,6 @@ void DemScene::validate_state() const {
       reject(msg.str());
     }
   }
-}
-
-void DemScene::update_derived(std::size_t i) {
-  q_shape_[i] = q_principal_[i] * principal_in_shape_[i].conjugate();
-  const Vec3& c = centroid_local_[i];
-  origin_[i] = (c.x == 0.0 && c.y == 0.0 && c.z == 0.0) ? pos_[i] : pos_[i] - q_shape_[i].rotate(c);
 }
 
 void DemScene::set_dt(double dt) {
@@ -452,104 +395,16 @@ void DemScene::set_dt(double dt) {
   if (stop_reason_ == StopReason::Unstable) stop_reason_ = StopReason::None;  // the user's fix
 }
 
-Vec3 DemScene::body_velocity(std::size_t i) const {
-  return vel_[i] + force_[i] * (inv_mass_[i] * 0.5 * dt_);
-}
-
-Vec3 DemScene::body_angular_velocity(std::size_t i) const {
-  if (blocked_[i]) return {};
-  return polyell::angular_velocity(q_principal_[i], ang_mom_[i] + torque_[i] * (0.5 * dt_),
-                                   inv_inertia_[i]);
-}
-
 void DemScene::integrate() {
-  const long n = static_cast<long>(size());
-  const double dt = dt_;
-  double max_sweep = 0.0;
-#ifdef _OPENMP
-#pragma omp parallel for schedule(static) num_threads(threads_) if (threads_ > 1) \
-    reduction(max : max_sweep)
-#endif
-  for (long i = 0; i < n; ++i) {
-    const Vec3 a = force_[i] * inv_mass_[i];
-    vel_[i] += a * dt;
-    pos_[i] += vel_[i] * dt;
-    Vec3 w_half;
-    if (blocked_[i]) {
-      ang_mom_[i] = Vec3{};
-    } else {
-      const Vec3& inv_i = inv_inertia_[i];
-      ang_mom_[i] += torque_[i] * dt;
-      free_rotation(q_principal_[i], ang_mom_[i], inv_i, dt, isotropic_[i]);
-      w_half = isotropic_[i] ? ang_mom_[i] * inv_i.x
-                             : polyell::angular_velocity(q_principal_[i], ang_mom_[i], inv_i);
-    }
-    omega_half_[i] = w_half;
-    if (spheres_only_) origin_[i] = pos_[i];  // centroid at the origin; q_shape_ not kept
-    else update_derived(i);
-    double moved = norm(vel_[i]);
-    if (sweep_radius_[i] > 0.0) moved += sweep_radius_[i] * norm(w_half);
-    moved *= dt;
-    sweep_[i] += moved;
-    travel_[i] += moved;
-    max_sweep = std::max(max_sweep, sweep_[i]);
-  }
-  if (2.0 * max_sweep > margin_) need_rebuild_ = true;
+  if (2.0 * bodies_.integrate(dt_, threads_) > margin_) contacts_.need_rebuild = true;
 }
 
 void DemScene::rebuild() {
-  const std::size_t n = size();
-  boxes_.resize(n);
-  const long ln = static_cast<long>(n);
-  POLYELL_PARALLEL_FOR(threads_)
-  for (long i = 0; i < ln; ++i) boxes_[i] = shape_[i].aabb(origin_[i], shape_orientation(std::size_t(i)));
-  std::vector<CandidatePair> fresh;
-  fresh.reserve(pairs_.size() + n);
-  broad_phase_.find_pairs(boxes_.data(), n, 0.5 * margin_, fresh);
-  // Carry the state of persisting pairs (both lists are sorted by (i, j)).
-  std::vector<PairState> state(fresh.size());
-  std::size_t old = 0;
-  double released = 0.0;
-  for (std::size_t p = 0; p < fresh.size(); ++p) {
-    const std::uint64_t key = (std::uint64_t(fresh[p].i) << 32) | fresh[p].j;
-    while (old < pairs_.size()) {
-      const std::uint64_t k = (std::uint64_t(pairs_[old].i) << 32) | pairs_[old].j;
-      if (k >= key) break;
-      if (pair_state_[old].active) released += pair_state_[old].history.stored_energy();
-      ++old;
-    }
-    if (old < pairs_.size() && pairs_[old].i == fresh[p].i && pairs_[old].j == fresh[p].j)
-      state[p] = pair_state_[old++];
-  }
-  for (; old < pairs_.size(); ++old)
-    if (pair_state_[old].active) released += pair_state_[old].history.stored_energy();
-  dissipated_.dissipated_friction += released;
-  pairs_.swap(fresh);
-  pair_state_.swap(state);
-  pair_out_.resize(pairs_.size());  // every field read is rewritten by the next contact pass
-  build_body_index();
-  build_pair_constants();
-  std::fill(sweep_.begin(), sweep_.end(), 0.0);
-  need_rebuild_ = false;
+  // Springs of contacts that left the list lose their energy (booked as friction).
+  dissipated_.dissipated_friction += contacts_.rebuild(bodies_, margin_, threads_);
+  std::fill(bodies_.sweep.begin(), bodies_.sweep.end(), 0.0);
   ++stats_.rebuilds;
-  stats_.candidate_pairs = pairs_.size();
-}
-
-void DemScene::build_body_index() {
-  const std::size_t n = size();
-  // CSR of each body's pairs in pair order: entry = 2 * pair + (body is B).
-  body_start_.assign(n + 1, 0);
-  for (const CandidatePair& c : pairs_) {
-    ++body_start_[c.i + 1];
-    ++body_start_[c.j + 1];
-  }
-  for (std::size_t i = 0; i < n; ++i) body_start_[i + 1] += body_start_[i];
-  body_entries_.resize(2 * pairs_.size());
-  std::vector<std::uint32_t> fill(body_start_.begin(), body_start_.end() - 1);
-  for (std::size_t p = 0; p < pairs_.size(); ++p) {
-    body_entries_[fill[pairs_[p].i]++] = std::uint32_t(2 * p);
-    body_entries_[fill[pairs_[p].j]++] = std::uint32_t(2 * p + 1);
-  }
+  stats_.candidate_pairs = contacts_.pairs.size();
 }
 
 long DemScene::step(long n) {
@@ -558,7 +413,7 @@ long DemScene::step(long n) {
     throw std::runtime_error("the scene has stopped and cannot continue: " + stop_message_);
   for (long s = 0; s < n; ++s) {
     integrate();
-    const bool rebuilt = need_rebuild_;
+    const bool rebuilt = contacts_.need_rebuild;
     if (rebuilt) rebuild();
     compute_forces(dt_);
     time_ += dt_;
@@ -574,11 +429,11 @@ bool DemScene::check_blow_up() {
   const long bad = runaway_;
   if (bad >= static_cast<long>(size())) return false;
   std::ostringstream msg;
-  const bool finite = is_finite(pos_[bad]) && is_finite(vel_[bad]) && is_finite(force_[bad]);
+  const bool finite = is_finite(bodies_.pos[bad]) && is_finite(bodies_.vel[bad]) && is_finite(bodies_.force[bad]);
   msg << "blow_up: particle " << user_id(std::size_t(bad)) << (finite ? " exceeds the runaway speed " : " is not finite ")
-      << "at step " << iteration_ << " (t = " << time_ << " s): position " << vec_text(pos_[bad])
-      << ", velocity " << vec_text(vel_[bad]) << " (|v| = " << norm(vel_[bad])
-      << " m/s, limit " << runaway_speed_ << "), force " << vec_text(force_[bad]);
+      << "at step " << iteration_ << " (t = " << time_ << " s): position " << vec_text(bodies_.pos[bad])
+      << ", velocity " << vec_text(bodies_.vel[bad]) << " (|v| = " << norm(bodies_.vel[bad])
+      << " m/s, limit " << runaway_speed_ << "), force " << vec_text(bodies_.force[bad]);
   stop_reason_ = StopReason::BlowUp;
   stop_message_ = msg.str();
   return true;
@@ -592,10 +447,10 @@ double rest_speed(const RestCriterion& c, double gravity, double mean_diameter) 
 StopReason DemScene::run_to_rest(const RestCriterion& c) {
   validate(c);
   double d = 0.0;
-  for (const PolyEllipsoid& s : shape_) d += 2.0 * s.equivalent_radius();
+  for (const PolyEllipsoid& s : bodies_.shape) d += 2.0 * s.equivalent_radius();
   const double speed = rest_speed(c, norm(options_.gravity), d / double(size()));
-  const auto body_speed = [&](std::size_t i) { return norm(body_velocity(i)); };
-  const auto body_mass = [&](std::size_t i) { return mass_[i]; };  // internal order, as the speeds
+  const auto body_speed = [&](std::size_t i) { return norm(bodies_.velocity(i, dt_)); };
+  const auto body_mass = [&](std::size_t i) { return bodies_.mass[i]; };  // internal order, as the speeds
   long done = 0;
   while (done < c.max_steps) {
     const long k = std::min<long>(c.check_every, c.max_steps - done);
@@ -615,7 +470,7 @@ StopReason DemScene::run_to_rest(const RestCriterion& c) {
 
 double DemScene::max_speed() const {
   double m = 0.0;
-  for (std::size_t i = 0; i < size(); ++i) m = std::max(m, norm2(body_velocity(i)));
+  for (std::size_t i = 0; i < size(); ++i) m = std::max(m, norm2(bodies_.velocity(i, dt_)));
   return std::sqrt(m);
 }
 
@@ -623,7 +478,7 @@ double DemScene::unbalanced_force() const {
   const double mean_force = active_contacts_ > 0 ? mean_contact_force() : 0.0;
   if (!(mean_force > 0.0)) return std::numeric_limits<double>::infinity();
   double sum = 0.0;
-  for (const Vec3& f : resultant_) sum += norm(f);
+  for (const Vec3& f : bodies_.resultant) sum += norm(f);
   return sum / double(size()) / mean_force;
 }
 
@@ -631,11 +486,11 @@ EnergyBudget DemScene::energy() const {
   EnergyBudget e = dissipated_;
   e.elastic = elastic_;
   for (std::size_t i = 0; i < size(); ++i) {
-    e.kinetic += 0.5 * mass_[i] * norm2(body_velocity(i));
-    if (!blocked_[i])
-      e.kinetic += rotational_energy(q_principal_[i], ang_mom_[i] + torque_[i] * (0.5 * dt_),
-                                     inv_inertia_[i]);
-    e.potential -= mass_[i] * dot(options_.gravity, pos_[i]);
+    e.kinetic += 0.5 * bodies_.mass[i] * norm2(bodies_.velocity(i, dt_));
+    if (!bodies_.blocked[i])
+      e.kinetic += rotational_energy(bodies_.q_principal[i], bodies_.ang_mom[i] + bodies_.torque[i] * (0.5 * dt_),
+                                     bodies_.inv_inertia[i]);
+    e.potential -= bodies_.mass[i] * dot(options_.gravity, bodies_.pos[i]);
   }
   return e;
 }
@@ -643,17 +498,17 @@ EnergyBudget DemScene::energy() const {
 std::vector<ContactRecord> DemScene::contacts() const {
   std::vector<ContactRecord> out;
   out.reserve(active_contacts_);
-  for (std::size_t p = 0; p < pairs_.size(); ++p) {
-    const ContactOutput& o = pair_out_[p];
+  for (std::size_t p = 0; p < contacts_.pairs.size(); ++p) {
+    const ContactOutput& o = contacts_.pair_out[p];
     if (!o.active) continue;
-    const long ui = user_id(pairs_[p].i), uj = user_id(pairs_[p].j);
+    const long ui = user_id(contacts_.pairs[p].i), uj = user_id(contacts_.pairs[p].j);
     if (ui < uj) out.push_back({ui, uj, o.point, o.normal, o.depth, -o.force, o.sliding});
     else out.push_back({uj, ui, o.point, -o.normal, o.depth, o.force, o.sliding});
   }
   const std::size_t nw = container_.walls.size();
   for (std::size_t i = 0; i < size(); ++i)
     for (std::size_t k = 0; k < nw; ++k) {
-      const ContactOutput& o = wall_out_[i * nw + k];
+      const ContactOutput& o = contacts_.wall_out[i * nw + k];
       if (o.active) out.push_back({user_id(i), -1 - long(k), o.point, o.normal, o.depth, -o.force, o.sliding});
     }
   std::sort(out.begin(), out.end(), [](const ContactRecord& a, const ContactRecord& b) {
@@ -668,27 +523,27 @@ void DemScene::after_edit(const std::vector<unsigned char>& moved) {
   const std::size_t n = size();
   std::vector<Vec3> v(n), w(n);
   for (std::size_t i = 0; i < n; ++i) {
-    v[i] = body_velocity(i);
-    w[i] = ang_mom_[i] + torque_[i] * (0.5 * dt_);
+    v[i] = bodies_.velocity(i, dt_);
+    w[i] = bodies_.ang_mom[i] + bodies_.torque[i] * (0.5 * dt_);
   }
   for (std::size_t i = 0; i < n; ++i) {
-    update_derived(i);
-    omega_half_[i] =
-        blocked_[i] ? Vec3{} : polyell::angular_velocity(q_principal_[i], w[i], inv_inertia_[i]);
+    bodies_.update_derived(i);
+    bodies_.omega_half[i] =
+        bodies_.blocked[i] ? Vec3{} : polyell::angular_velocity(bodies_.q_principal[i], w[i], bodies_.inv_inertia[i]);
   }
   const std::size_t nw = container_.walls.size();
   // Positions may have jumped without travel: no wall clearance holds any more.
-  std::fill(wall_clear_.begin(), wall_clear_.end(), -std::numeric_limits<double>::infinity());
-  for (std::size_t p = 0; p < pairs_.size(); ++p)
-    if (moved[pairs_[p].i] || moved[pairs_[p].j]) pair_state_[p] = PairState{};
+  std::fill(contacts_.wall_clear.begin(), contacts_.wall_clear.end(), -std::numeric_limits<double>::infinity());
+  for (std::size_t p = 0; p < contacts_.pairs.size(); ++p)
+    if (moved[contacts_.pairs[p].i] || moved[contacts_.pairs[p].j]) contacts_.pair_state[p] = PairState{};
   for (std::size_t i = 0; i < n; ++i)
     if (moved[i])
-      for (std::size_t k = 0; k < nw; ++k) wall_state_[i * nw + k] = PairState{};
+      for (std::size_t k = 0; k < nw; ++k) contacts_.wall_state[i * nw + k] = PairState{};
   rebuild();
   compute_forces(0.0);
   for (std::size_t i = 0; i < n; ++i) {
-    vel_[i] = v[i] - force_[i] * (inv_mass_[i] * 0.5 * dt_);
-    ang_mom_[i] = blocked_[i] ? Vec3{} : w[i] - torque_[i] * (0.5 * dt_);
+    bodies_.vel[i] = v[i] - bodies_.force[i] * (bodies_.inv_mass[i] * 0.5 * dt_);
+    bodies_.ang_mom[i] = bodies_.blocked[i] ? Vec3{} : w[i] - bodies_.torque[i] * (0.5 * dt_);
   }
   if (stop_reason_ == StopReason::BlowUp || stop_reason_ == StopReason::Unstable)
     stop_reason_ = StopReason::None;
@@ -706,15 +561,15 @@ void DemScene::set_centroids(const std::vector<Vec3>& centroids) {
   std::vector<unsigned char> moved(size(), 0);
   for (std::size_t u = 0; u < size(); ++u) {
     validate_finite(centroids[u], ("position of particle " + std::to_string(u)).c_str());
-    const std::size_t i = internal_of_[u];
-    moved[i] = centroids[u].x != pos_[i].x || centroids[u].y != pos_[i].y || centroids[u].z != pos_[i].z;
+    const std::size_t i = bodies_.internal_of[u];
+    moved[i] = centroids[u].x != bodies_.pos[i].x || centroids[u].y != bodies_.pos[i].y || centroids[u].z != bodies_.pos[i].z;
   }
-  const std::vector<Vec3> previous = pos_;
-  for (std::size_t u = 0; u < size(); ++u) pos_[internal_of_[u]] = centroids[u];
+  const std::vector<Vec3> previous = bodies_.pos;
+  for (std::size_t u = 0; u < size(); ++u) bodies_.pos[bodies_.internal_of[u]] = centroids[u];
   try {
     validate_state();
   } catch (...) {
-    pos_ = previous;
+    bodies_.pos = previous;
     throw;
   }
   after_edit(moved);
@@ -725,13 +580,13 @@ void DemScene::set_orientations(const std::vector<Quat>& orientations) {
   std::vector<Quat> q(size());
   std::vector<unsigned char> moved(size(), 0);
   for (std::size_t u = 0; u < size(); ++u) {
-    const std::size_t i = internal_of_[u];
+    const std::size_t i = bodies_.internal_of[u];
     q[i] = validated_orientation(orientations[u], ("orientation of particle " + std::to_string(u)).c_str());
-    const Quat o = shape_orientation(i);
+    const Quat o = bodies_.shape_orientation(i);
     moved[i] = std::fabs(std::fabs(q[i].w * o.w + q[i].x * o.x + q[i].y * o.y + q[i].z * o.z) - 1.0) > 1e-15;
   }
   for (std::size_t i = 0; i < size(); ++i)
-    if (moved[i]) q_principal_[i] = (q[i] * principal_in_shape_[i]).normalized();
+    if (moved[i]) bodies_.q_principal[i] = (q[i] * bodies_.principal_in_shape[i]).normalized();
   after_edit(moved);
 }
 
@@ -740,7 +595,7 @@ void DemScene::set_velocities(const std::vector<Vec3>& velocities) {
   for (std::size_t u = 0; u < size(); ++u)
     validate_finite(velocities[u], ("velocity of particle " + std::to_string(u)).c_str());
   for (std::size_t i = 0; i < size(); ++i)
-    vel_[i] = velocities[user_of_[i]] - force_[i] * (inv_mass_[i] * 0.5 * dt_);
+    bodies_.vel[i] = velocities[bodies_.user_of[i]] - bodies_.force[i] * (bodies_.inv_mass[i] * 0.5 * dt_);
   after_edit(std::vector<unsigned char>(size(), 0));
 }
 
@@ -750,22 +605,22 @@ void DemScene::set_angular_velocities(const std::vector<Vec3>& omegas) {
     validate_finite(omegas[u], ("angular velocity of particle " + std::to_string(u)).c_str());
   for (std::size_t i = 0; i < size(); ++i) {
     // L = R I R^T omega (principal frame), re-centred to t - dt/2 below.
-    const Vec3 b = q_principal_[i].inverse_rotate(omegas[user_of_[i]]);
-    const Vec3 l = q_principal_[i].rotate({b.x / inv_inertia_[i].x, b.y / inv_inertia_[i].y,
-                                           b.z / inv_inertia_[i].z});
-    ang_mom_[i] = blocked_[i] ? Vec3{} : l - torque_[i] * (0.5 * dt_);
+    const Vec3 b = bodies_.q_principal[i].inverse_rotate(omegas[bodies_.user_of[i]]);
+    const Vec3 l = bodies_.q_principal[i].rotate({b.x / bodies_.inv_inertia[i].x, b.y / bodies_.inv_inertia[i].y,
+                                           b.z / bodies_.inv_inertia[i].z});
+    bodies_.ang_mom[i] = bodies_.blocked[i] ? Vec3{} : l - bodies_.torque[i] * (0.5 * dt_);
   }
   after_edit(std::vector<unsigned char>(size(), 0));
 }
 
 void DemScene::set_rotation_blocked(std::size_t user, bool blocked) {
   if (user >= size()) reject("particle index " + std::to_string(user) + " out of range");
-  const std::size_t i = internal_of_[user];
-  blocked_[i] = blocked ? 1 : 0;
+  const std::size_t i = bodies_.internal_of[user];
+  bodies_.blocked[i] = blocked ? 1 : 0;
   if (blocked) {
-    ang_mom_[i] = Vec3{};
-    torque_[i] = Vec3{};
-    omega_half_[i] = Vec3{};
+    bodies_.ang_mom[i] = Vec3{};
+    bodies_.torque[i] = Vec3{};
+    bodies_.omega_half[i] = Vec3{};
   }
 }
 

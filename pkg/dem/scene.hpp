@@ -19,6 +19,10 @@
 // the work the leap-frog kicks actually did (see contact_law.hpp).
 // State: positions are centroids; the contact kernel is given the shape-frame origin
 // x - R c (c: centroid in the shape frame); rotation runs in the principal frame.
+// Parts: the bodies (body_store.hpp: constants, state, the integrator), the contacts
+// (contact_store.hpp: pairs and walls, their histories, certificates and outputs, the Verlet
+// list's rebuild), and here the force pass (scene_forces.cpp), the guards, the rest test, the
+// edits and the snapshot (scene_state.cpp).
 #pragma once
 
 #include <cstdint>
@@ -27,7 +31,9 @@
 
 #include "contact/broad_phase.hpp"
 #include "contact/contact.hpp"
+#include "dem/body_store.hpp"
 #include "dem/contact_law.hpp"
+#include "dem/contact_store.hpp"
 #include "dem/container.hpp"
 #include "dem/material.hpp"
 #include "shape/poly_ellipsoid.hpp"
@@ -162,9 +168,9 @@ class DemScene {
   // neighbours in space are neighbours in memory whatever order the user gave: a function of
   // the constructor's inputs only. Every per-body accessor, edit, contact record and message
   // maps through the permutation.
-  std::size_t size() const { return shape_.size(); }
-  const PolyEllipsoid& shape(std::size_t i) const { return shape_[internal_of_[i]]; }
-  double mass(std::size_t i) const { return mass_[internal_of_[i]]; }
+  std::size_t size() const { return bodies_.size(); }
+  const PolyEllipsoid& shape(std::size_t i) const { return bodies_.shape[bodies_.internal_of[i]]; }
+  double mass(std::size_t i) const { return bodies_.mass[bodies_.internal_of[i]]; }
   const Material& material() const { return material_; }
   const Container& container() const { return container_; }
   const Vec3& gravity() const { return options_.gravity; }
@@ -209,10 +215,10 @@ class DemScene {
   const std::string& stop_message() const { return stop_message_; }
 
   // State (on-step estimates at time()).
-  const Vec3& centroid(std::size_t i) const { return pos_[internal_of_[i]]; }
-  Quat orientation(std::size_t i) const { return shape_orientation(internal_of_[i]); }
-  Vec3 velocity(std::size_t i) const { return body_velocity(internal_of_[i]); }
-  Vec3 angular_velocity(std::size_t i) const { return body_angular_velocity(internal_of_[i]); }
+  const Vec3& centroid(std::size_t i) const { return bodies_.pos[bodies_.internal_of[i]]; }
+  Quat orientation(std::size_t i) const { return bodies_.shape_orientation(bodies_.internal_of[i]); }
+  Vec3 velocity(std::size_t i) const { return bodies_.velocity(bodies_.internal_of[i], dt_); }
+  Vec3 angular_velocity(std::size_t i) const { return bodies_.angular_velocity(bodies_.internal_of[i], dt_); }
   // Edits (e.g. from a YADE bridge). Each revalidates, resets the tangential history of the
   // contacts of bodies that moved, rebuilds the pair list and re-evaluates the forces at the
   // same instant (no dissipation is booked for the edit).
@@ -233,24 +239,8 @@ class DemScene {
   const SceneStats& stats() const { return stats_; }
 
  private:
-  struct PairState {
-    ContactCache cache;
-    ContactHistory history;
-    bool active = false;
-    // Separation certificate: h_A(n) + h_B(-n) = cert_gap < 0 along cache.normal when the
-    // two bodies' travel summed to cert_travel; it holds while they travel less than -cert_gap.
-    bool certified = false;
-    double cert_gap = 0.0, cert_travel = 0.0;
-  };
-  struct ContactOutput {  // what release(), the tallies and the gathering read first: 64 bytes
-    bool active = false, sliding = false, not_converged = false;
-    bool cold = false;    // this step's query started without a warm-start normal
-    int iterations = -1;  // Newton iterations of this step's query; -1: no query
-    double depth = 0.0, elastic = 0.0, damping_work = 0.0, friction_work = 0.0;
-    Vec3 force;           // on B (pairs) / on the wall (walls), N
-    Vec3 torque_a, torque_b;
-    Vec3 point, normal;
-  };
+  using PairState = ContactStore::PairState;
+  using ContactOutput = ContactStore::Output;
 
   void validate_state() const;
   /// `order` (internal -> user), when given, replaces the Morton order: load_state() rebuilds a
@@ -259,18 +249,10 @@ class DemScene {
            const std::vector<Quat>& orientations, const Material& material,
            const Container& container, const SceneOptions& options,
            const std::vector<std::size_t>* order);
-  /// The storage order (see size()): fills user_of_ and internal_of_.
+  /// The storage order (see size()): fills the body store's user_of and internal_of.
   void build_order(const std::vector<Vec3>& centroids);
-  long user_id(std::size_t k) const { return long(user_of_[k]); }
-  Vec3 body_velocity(std::size_t k) const;          // internal index k
-  Vec3 body_angular_velocity(std::size_t k) const;  // internal index k
+  long user_id(std::size_t k) const { return long(bodies_.user_of[k]); }
   void integrate();
-  void update_derived(std::size_t i);
-  /// Shape -> world rotation. In a scene of spheres only q_shape_ is not kept per step (no
-  /// contact reads it): it is formed here, by update_derived()'s expression, when asked.
-  Quat shape_orientation(std::size_t i) const {
-    return spheres_only_ ? q_principal_[i] * principal_in_shape_[i].conjugate() : q_shape_[i];
-  }
   void rebuild();
   void compute_forces(double dt_advance);
   void pair_contact(std::size_t p, double dt_advance);
@@ -311,8 +293,6 @@ class DemScene {
   bool runaway(std::size_t i) const;
   void reset_history_of_moved(const std::vector<unsigned char>& moved);
   void after_edit(const std::vector<unsigned char>& moved);
-  void build_body_index();
-  void build_pair_constants();
   void change_dt(double dt);
   double contact_stability_dt(std::string* culprit) const;
   double mean_contact_force() const;
@@ -323,9 +303,7 @@ class DemScene {
   static void put_output(SnapshotWriter& w, const ContactOutput& o);
   static void get_output(SnapshotReader& r, ContactOutput& o);
 
-  // Constants. Everything per body below is in internal order.
-  std::vector<std::size_t> user_of_, internal_of_;  // internal -> user, user -> internal
-  std::vector<PolyEllipsoid> shape_;
+  // Constants of the scene.
   Material material_;
   ContactLaw law_;
   Container container_;
@@ -334,44 +312,10 @@ class DemScene {
   int threads_ = 1;
   double margin_ = 0.0, dt_crit_ = 0.0, dt_ = 0.0, runaway_speed_ = 0.0;
   double stability_dt_ = 0.0;  // of the contacts at the last rebuild, s
-  std::vector<double> mass_, inv_mass_, bound_, sweep_radius_;
-  std::vector<Vec3> inv_inertia_, centroid_local_;
-  std::vector<Quat> principal_in_shape_;  // principal -> shape
-  std::vector<unsigned char> isotropic_, blocked_;
-  std::vector<unsigned char> sphere_;  // sphere shape: analytic contacts (bound_ is its radius)
-  bool spheres_only_ = false;          // every body a sphere: see shape_orientation()
 
-  // State: x, q at t; v, L at t - dt/2 (after a step: t + dt, t + dt/2).
-  std::vector<Vec3> pos_, vel_, ang_mom_;
-  std::vector<Quat> q_principal_;
-  // Derived per step.
-  std::vector<Quat> q_shape_;
-  std::vector<Vec3> origin_, omega_half_;
-  std::vector<double> sweep_;   // distance swept since the last rebuild (bound), m
-  std::vector<double> travel_;  // distance swept since the start (bound), m
-  // Forces at t: resultant (for the unbalanced force) and after local damping (integrated).
-  std::vector<Vec3> resultant_, force_, torque_;
-  std::vector<Vec3> local_force_, local_torque_;  // Cundall damping force / torque at t
-  std::vector<double> local_work_;                // Cundall damping work of the last step
-
-  // Contacts.
-  BroadPhase broad_phase_;
-  std::vector<Aabb> boxes_;
-  std::vector<CandidatePair> pairs_;
-  std::vector<PairState> pair_state_;
-  std::vector<ContactOutput> pair_out_;
-  std::vector<std::uint32_t> body_start_, body_entries_;  // CSR: 2 * pair + (body is B)
-  std::vector<PairState> wall_state_;                     // n x walls
-  std::vector<ContactOutput> wall_out_;
-  // Wall clearance certificate (n x walls): while travel_[i] < wall_clear_[i * nw + w] the body
-  // has not moved far enough to reach wall w, whose contact is released and quiet (no output
-  // to book), so the wall is skipped; -inf: no certificate.
-  std::vector<double> wall_clear_;
-  // Per candidate pair, rebuilt with the list: m* = m_A m_B / (m_A + m_B) and, for two
-  // spheres, R* (their contact's effective radius is a constant of the pair).
-  std::vector<double> pair_mass_, pair_radius_;
+  BodyStore bodies_;        // per body, in storage order: constants, state, forces
+  ContactStore contacts_;   // candidate pairs and walls: state and output per contact
   std::vector<Tally> chunk_tally_;  // per chunk of the last contact pass: pairs, then bodies
-  bool need_rebuild_ = true;
 
   // Bookkeeping.
   double time_ = 0.0;

@@ -112,8 +112,8 @@ std::string DemScene::save_state() const {
 
   w.section("constants");
   w.put(static_cast<std::uint64_t>(n));
-  for (std::size_t u : user_of_) w.put(static_cast<std::uint64_t>(u));
-  for (const PolyEllipsoid& s : shape_)
+  for (std::size_t u : bodies_.user_of) w.put(static_cast<std::uint64_t>(u));
+  for (const PolyEllipsoid& s : bodies_.shape)
     for (double a : s.semi_axes()) w.put(a);
   put_material(w, material_);
   w.put(static_cast<std::uint64_t>(container_.walls.size()));
@@ -131,33 +131,33 @@ std::string DemScene::save_state() const {
   w.put(runaway_speed_);
 
   w.section("bodies");
-  w.put_all(pos_);
-  w.put_all(vel_);
-  w.put_all(ang_mom_);
-  w.put_all(q_principal_);
-  w.put_all(omega_half_);
-  w.put_all(blocked_, [](SnapshotWriter& sw, unsigned char b) { sw.put(b != 0); });
-  w.put_all(sweep_);
-  w.put_all(travel_);
-  w.put_all(resultant_);
-  w.put_all(force_);
-  w.put_all(torque_);
-  w.put_all(local_force_);
-  w.put_all(local_torque_);
-  w.put_all(local_work_);
+  w.put_all(bodies_.pos);
+  w.put_all(bodies_.vel);
+  w.put_all(bodies_.ang_mom);
+  w.put_all(bodies_.q_principal);
+  w.put_all(bodies_.omega_half);
+  w.put_all(bodies_.blocked, [](SnapshotWriter& sw, unsigned char b) { sw.put(b != 0); });
+  w.put_all(bodies_.sweep);
+  w.put_all(bodies_.travel);
+  w.put_all(bodies_.resultant);
+  w.put_all(bodies_.force);
+  w.put_all(bodies_.torque);
+  w.put_all(bodies_.local_force);
+  w.put_all(bodies_.local_torque);
+  w.put_all(bodies_.local_work);
 
   w.section("pairs");
-  w.put_all(pairs_, [](SnapshotWriter& sw, const CandidatePair& c) {
+  w.put_all(contacts_.pairs, [](SnapshotWriter& sw, const CandidatePair& c) {
     sw.put(c.i);
     sw.put(c.j);
     for (std::int8_t s : c.shift) sw.put(static_cast<int>(s));
   });
-  w.put_all(pair_state_, put_pair_state);
-  w.put_all(pair_out_, put_output);
-  w.put_all(wall_state_, put_pair_state);
-  w.put_all(wall_out_, put_output);
-  w.put_all(wall_clear_);
-  w.put(need_rebuild_);
+  w.put_all(contacts_.pair_state, put_pair_state);
+  w.put_all(contacts_.pair_out, put_output);
+  w.put_all(contacts_.wall_state, put_pair_state);
+  w.put_all(contacts_.wall_out, put_output);
+  w.put_all(contacts_.wall_clear);
+  w.put(contacts_.need_rebuild);
 
   w.section("bookkeeping");
   for (double v : {dissipated_.dissipated_damping, dissipated_.dissipated_friction,
@@ -191,7 +191,7 @@ void DemScene::load_state(const std::string& snapshot) {
     seen[u] = 1;
     order[k] = static_cast<std::size_t>(u);
   }
-  if (order != user_of_) {
+  if (order != bodies_.user_of) {
     std::vector<PolyEllipsoid> shapes;
     std::vector<Vec3> centroids(n);
     std::vector<Quat> orientations(n);
@@ -208,9 +208,9 @@ void DemScene::load_state(const std::string& snapshot) {
     return;
   }
   for (std::size_t i = 0; i < n; ++i) {
-    const auto& a = shape_[i].semi_axes();
+    const auto& a = bodies_.shape[i].semi_axes();
     for (int k = 0; k < 6; ++k)
-      r.expect_same(a[k], "particle " + std::to_string(user_of_[i]) + " semi-axis " + std::to_string(k));
+      r.expect_same(a[k], "particle " + std::to_string(bodies_.user_of[i]) + " semi-axis " + std::to_string(k));
   }
   check_material(r, material_);
   r.get_count(container_.walls.size());
@@ -307,27 +307,27 @@ void DemScene::load_state(const std::string& snapshot) {
   time_ = time;
   iteration_ = iteration;
   runaway_speed_ = runaway;
-  pos_.swap(pos);
-  vel_.swap(vel);
-  ang_mom_.swap(ang_mom);
-  q_principal_.swap(q_principal);
-  omega_half_.swap(omega_half);
-  blocked_.swap(blocked);
-  sweep_.swap(sweep);
-  travel_.swap(travel);
-  resultant_.swap(resultant);
-  force_.swap(force);
-  torque_.swap(torque);
-  local_force_.swap(local_force);
-  local_torque_.swap(local_torque);
-  local_work_.swap(local_work);
-  pairs_.swap(pairs);
-  pair_state_.swap(pair_state);
-  pair_out_.swap(pair_out);
-  wall_state_.swap(wall_state);
-  wall_out_.swap(wall_out);
-  wall_clear_.swap(wall_clear);
-  need_rebuild_ = need_rebuild;
+  bodies_.pos.swap(pos);
+  bodies_.vel.swap(vel);
+  bodies_.ang_mom.swap(ang_mom);
+  bodies_.q_principal.swap(q_principal);
+  bodies_.omega_half.swap(omega_half);
+  bodies_.blocked.swap(blocked);
+  bodies_.sweep.swap(sweep);
+  bodies_.travel.swap(travel);
+  bodies_.resultant.swap(resultant);
+  bodies_.force.swap(force);
+  bodies_.torque.swap(torque);
+  bodies_.local_force.swap(local_force);
+  bodies_.local_torque.swap(local_torque);
+  bodies_.local_work.swap(local_work);
+  contacts_.pairs.swap(pairs);
+  contacts_.pair_state.swap(pair_state);
+  contacts_.pair_out.swap(pair_out);
+  contacts_.wall_state.swap(wall_state);
+  contacts_.wall_out.swap(wall_out);
+  contacts_.wall_clear.swap(wall_clear);
+  contacts_.need_rebuild = need_rebuild;
   dissipated_ = dissipated;
   elastic_ = elastic;
   energy_reference_ = energy_reference;
@@ -337,9 +337,8 @@ void DemScene::load_state(const std::string& snapshot) {
   stop_reason_ = static_cast<StopReason>(reason);
   stop_message_ = message;
   stats_ = stats;
-  for (std::size_t i = 0; i < n; ++i) update_derived(i);
-  build_body_index();
-  build_pair_constants();
+  for (std::size_t i = 0; i < n; ++i) bodies_.update_derived(i);
+  contacts_.index(bodies_);
 }
 
 }  // namespace polyell

@@ -1,0 +1,83 @@
+// SPDX-License-Identifier: MIT
+// ContactStore: the Verlet list's rebuild with the state of persisting pairs carried over,
+// each body's pairs, the per-pair constants.
+#include "dem/contact_store.hpp"
+
+#include <algorithm>
+#include <limits>
+
+#include "base/parallel.hpp"
+
+namespace polyell {
+
+void ContactStore::init(std::size_t n, std::size_t nw) {
+  pairs.clear();
+  pair_state.clear();
+  pair_out.clear();
+  wall_state.assign(n * nw, PairState{});
+  wall_out.assign(n * nw, Output{});
+  wall_clear.assign(n * nw, -std::numeric_limits<double>::infinity());
+  need_rebuild = true;
+}
+
+double ContactStore::rebuild(const BodyStore& bodies, double margin, int threads) {
+  const std::size_t n = bodies.size();
+  boxes.resize(n);
+  const long ln = static_cast<long>(n);
+  POLYELL_PARALLEL_FOR(threads)
+  for (long i = 0; i < ln; ++i)
+    boxes[i] = bodies.shape[i].aabb(bodies.origin[i], bodies.shape_orientation(std::size_t(i)));
+  fresh_.reserve(pairs.size() + n);
+  broad_phase.find_pairs(boxes.data(), n, 0.5 * margin, fresh_);
+  // Carry the state of persisting pairs (both lists are sorted by (i, j)).
+  carried_.assign(fresh_.size(), PairState{});
+  std::size_t old = 0;
+  double released = 0.0;
+  for (std::size_t p = 0; p < fresh_.size(); ++p) {
+    const std::uint64_t key = (std::uint64_t(fresh_[p].i) << 32) | fresh_[p].j;
+    while (old < pairs.size()) {
+      const std::uint64_t k = (std::uint64_t(pairs[old].i) << 32) | pairs[old].j;
+      if (k >= key) break;
+      if (pair_state[old].active) released += pair_state[old].history.stored_energy();
+      ++old;
+    }
+    if (old < pairs.size() && pairs[old].i == fresh_[p].i && pairs[old].j == fresh_[p].j)
+      carried_[p] = pair_state[old++];
+  }
+  for (; old < pairs.size(); ++old)
+    if (pair_state[old].active) released += pair_state[old].history.stored_energy();
+  pairs.swap(fresh_);
+  pair_state.swap(carried_);
+  pair_out.resize(pairs.size());  // every field read is rewritten by the next contact pass
+  index(bodies);
+  need_rebuild = false;
+  return released;
+}
+
+void ContactStore::index(const BodyStore& b) {
+  const std::size_t n = b.size();
+  // CSR of each body's pairs in pair order: entry = 2 * pair + (body is B).
+  body_start.assign(n + 1, 0);
+  for (const CandidatePair& c : pairs) {
+    ++body_start[c.i + 1];
+    ++body_start[c.j + 1];
+  }
+  for (std::size_t i = 0; i < n; ++i) body_start[i + 1] += body_start[i];
+  body_entries.resize(2 * pairs.size());
+  fill_.assign(body_start.begin(), body_start.end() - 1);
+  for (std::size_t p = 0; p < pairs.size(); ++p) {
+    body_entries[fill_[pairs[p].i]++] = std::uint32_t(2 * p);
+    body_entries[fill_[pairs[p].j]++] = std::uint32_t(2 * p + 1);
+  }
+  pair_mass.resize(pairs.size());
+  pair_radius.resize(pairs.size());
+  for (std::size_t p = 0; p < pairs.size(); ++p) {
+    const std::uint32_t i = pairs[p].i, j = pairs[p].j;
+    pair_mass[p] = b.mass[i] * b.mass[j] / (b.mass[i] + b.mass[j]);
+    pair_radius[p] = b.sphere[i] && b.sphere[j]
+                         ? effective_radius(b.bound[i], b.bound[j], 1e-6 * std::min(b.bound[i], b.bound[j]))
+                         : 0.0;
+  }
+}
+
+}  // namespace polyell

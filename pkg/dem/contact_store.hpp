@@ -1,0 +1,80 @@
+// SPDX-License-Identifier: MIT
+// The contacts of a DemScene: the candidate pairs of the broad phase (Verlet list) with each
+// pair's persistent state (warm-start cache, tangential history, separation certificate) and
+// its output of the last contact pass, the same per body and wall, each body's pairs (CSR),
+// and the per-pair constants. Indices are the bodies' storage indices (body_store.hpp).
+#pragma once
+
+#include <cmath>
+#include <cstdint>
+#include <vector>
+
+#include "contact/broad_phase.hpp"
+#include "contact/contact.hpp"
+#include "dem/body_store.hpp"
+#include "dem/contact_law.hpp"
+
+namespace polyell {
+
+/// Hertz effective radius R* = R_A R_B / (R_A + R_B) of a contact's two radii of curvature
+/// (R_B = +inf: a wall, R* = R_A), at least floor.
+inline double effective_radius(double ra, double rb, double floor) {
+  const double r = std::isinf(rb) ? ra : (ra * rb) / (ra + rb);
+  return r > floor ? r : floor;
+}
+
+struct ContactStore {
+  struct PairState {
+    ContactCache cache;
+    ContactHistory history;
+    bool active = false;
+    // Separation certificate: h_A(n) + h_B(-n) = cert_gap < 0 along cache.normal when the
+    // two bodies' travel summed to cert_travel; it holds while they travel less than -cert_gap.
+    bool certified = false;
+    double cert_gap = 0.0, cert_travel = 0.0;
+  };
+  struct Output {  // what release(), the tallies and the gathering read first: 64 bytes
+    bool active = false, sliding = false, not_converged = false;
+    bool cold = false;    // this step's query started without a warm-start normal
+    int iterations = -1;  // Newton iterations of this step's query; -1: no query
+    double depth = 0.0, elastic = 0.0, damping_work = 0.0, friction_work = 0.0;
+    Vec3 force;           // on B (pairs) / on the wall (walls), N
+    Vec3 torque_a, torque_b;
+    Vec3 point, normal;
+  };
+
+  BroadPhase broad_phase;
+  std::vector<Aabb> boxes;
+  std::vector<CandidatePair> pairs;  // sorted by (i, j)
+  std::vector<PairState> pair_state;
+  std::vector<Output> pair_out;
+  std::vector<std::uint32_t> body_start, body_entries;  // CSR: 2 * pair + (body is B)
+  std::vector<PairState> wall_state;                     // n x walls
+  std::vector<Output> wall_out;
+  // Wall clearance certificate (n x walls): while travel[i] < wall_clear[i * nw + w] the body
+  // has not moved far enough to reach wall w, whose contact is released and quiet (no output
+  // to book), so the wall is skipped; -inf: no certificate.
+  std::vector<double> wall_clear;
+  // Per candidate pair, rebuilt with the list: m* = m_A m_B / (m_A + m_B) and, for two
+  // spheres, R* (their contact's effective radius is a constant of the pair).
+  std::vector<double> pair_mass, pair_radius;
+  bool need_rebuild = true;
+
+  /// Empty pair list, the wall slots of n bodies and nw walls released.
+  void init(std::size_t n, std::size_t nw);
+  /// The candidates of the bodies' boxes (at origin and orientation, inflated by half the
+  /// margin), carrying the state of the pairs that persist; then the body index and the pair
+  /// constants. Returns the spring energy of the active contacts that left the list (lost).
+  double rebuild(const BodyStore& bodies, double margin, int threads);
+  /// Each body's pairs (body_start, body_entries) and the pair constants, for the current pairs
+  /// (after rebuild() or a restored list).
+  void index(const BodyStore& bodies);
+
+ private:
+  // Scratch of rebuild(), kept between rebuilds.
+  std::vector<CandidatePair> fresh_;
+  std::vector<PairState> carried_;
+  std::vector<std::uint32_t> fill_;
+};
+
+}  // namespace polyell
