@@ -15,11 +15,8 @@
 #ifdef _OPENMP
 #define POLYELL_PARALLEL_FOR(threads) \
   POLYELL_PRAGMA(omp parallel for schedule(static) num_threads(threads) if (threads > 1))
-#define POLYELL_PARALLEL_FOR_CHUNKS(threads) \
-  POLYELL_PRAGMA(omp parallel for schedule(dynamic, 1) num_threads(threads) if (threads > 1))
 #else
 #define POLYELL_PARALLEL_FOR(threads)
-#define POLYELL_PARALLEL_FOR_CHUNKS(threads)
 #endif
 
 namespace polyell {

@@ -212,15 +212,19 @@ void tally(const Output& o, Tally& t) {
 
 }  // namespace
 
-void DemScene::pair_chunk(std::size_t c, double dt_advance, Tally& t) {
+void DemScene::pair_chunk(std::size_t c, double dt_advance, Tally& out) {
+  // Summed on the stack and stored once: the chunks' tallies share cache lines.
+  Tally t;
   const std::size_t end = std::min(contacts_.pairs.size(), (c + 1) * kPassChunk);
   for (std::size_t p = c * kPassChunk; p < end; ++p) {
     pair_contact(p, dt_advance);
     tally(contacts_.pair_out[p], t);  // while the output is in cache
   }
+  out = t;
 }
 
-long DemScene::body_chunk(std::size_t c, double dt_advance, Tally& t) {
+long DemScene::body_chunk(std::size_t c, double dt_advance, Tally& out) {
+  Tally t;  // as in pair_chunk
   // A body's force in a fixed order: gravity, its pairs in pair order, its walls in wall order.
   const std::size_t end = std::min(size(), (c + 1) * kPassChunk), nw = container_.walls.size();
   long bad = long(size());
@@ -251,6 +255,7 @@ long DemScene::body_chunk(std::size_t c, double dt_advance, Tally& t) {
     if (finish_body(i, f, tq, dt_advance) && bad == long(size())) bad = long(i);
     t.local += bodies_.local_work[i];
   }
+  out = t;
   return bad;
 }
 
@@ -258,17 +263,20 @@ void DemScene::compute_forces(double dt_advance) {
   // One pass, whatever the thread count: the pairs in chunks (narrow phase, law, tallies),
   // then the bodies in chunks (walls, forces gathered, damping). Each chunk's tallies are one
   // sequential sum, the chunks' sums are added in chunk order: the same bits on any number of
-  // threads, and on one thread the loops a serial pass would run.
+  // threads, and on one thread the loops a serial pass would run. Both loops are split
+  // statically: the pairs are sorted by body, so a thread gathers mostly the outputs it wrote
+  // (dynamic chunks sent them to the other core: 1.5x instead of 1.9-2.1x on two threads, 10^4
+  // spheres).
   const std::size_t pair_chunks = (contacts_.pairs.size() + kPassChunk - 1) / kPassChunk;
   const std::size_t body_chunks = (size() + kPassChunk - 1) / kPassChunk;
   chunk_tally_.assign(pair_chunks + body_chunks, Tally{});  // capacity kept: no allocation
   Tally* part = chunk_tally_.data();
   const long npc = long(pair_chunks), nbc = long(body_chunks);
-  POLYELL_PARALLEL_FOR_CHUNKS(threads_)
+  POLYELL_PARALLEL_FOR(threads_)
   for (long c = 0; c < npc; ++c) pair_chunk(std::size_t(c), dt_advance, part[c]);
   long bad = long(size());
 #ifdef _OPENMP
-#pragma omp parallel for schedule(dynamic, 1) num_threads(threads_) if (threads_ > 1) reduction(min : bad)
+#pragma omp parallel for schedule(static) num_threads(threads_) if (threads_ > 1) reduction(min : bad)
 #endif
   for (long c = 0; c < nbc; ++c) bad = std::min(bad, body_chunk(std::size_t(c), dt_advance, part[npc + c]));
   runaway_ = bad;
