@@ -50,12 +50,14 @@ void BodyStore::init(std::vector<PolyEllipsoid> shapes, const Material& material
     inv_inertia[i] = {1.0 / moments.x, 1.0 / moments.y, 1.0 / moments.z};
     isotropic[i] = (moments.z - moments.x) <= 1e-12 * moments.z;
     const Vec3& c = s.centroid();
-    sphere[i] = isotropic[i] && s.kind() == ShapeKind::Sphere && c.x == 0.0 && c.y == 0.0 && c.z == 0.0;
+    sphere[i] =
+        isotropic[i] && s.kind() == ShapeKind::Sphere && c.x == 0.0 && c.y == 0.0 && c.z == 0.0;
     centroid_local[i] = s.centroid();
     principal_in_shape[i] = Quat::from_matrix(s.principal_axes());
     bound[i] = s.bounding_radius();
     // Rotation about the centroid moves the surface by at most this per radian (0: sphere).
-    sweep_radius[i] = s.kind() == ShapeKind::Sphere ? 0.0 : s.bounding_radius() + norm(s.centroid());
+    sweep_radius[i] =
+        s.kind() == ShapeKind::Sphere ? 0.0 : s.bounding_radius() + norm(s.centroid());
     const Quat q = orientations[user_of[i]];
     q_shape[i] = q;
     q_principal[i] = (q * principal_in_shape[i]).normalized();
@@ -65,15 +67,18 @@ void BodyStore::init(std::vector<PolyEllipsoid> shapes, const Material& material
 
 Vec3 BodyStore::angular_velocity(std::size_t i, double dt) const {
   if (blocked[i]) return {};
-  return polyell::angular_velocity(q_principal[i], ang_mom[i] + torque[i] * (0.5 * dt), inv_inertia[i]);
+  return polyell::angular_velocity(q_principal[i], ang_mom[i] + torque[i] * (0.5 * dt),
+                                   inv_inertia[i]);
 }
 
 double BodyStore::integrate(double dt, int threads) {
   const long n = static_cast<long>(size());
   double max_sweep = 0.0;
 #ifdef _OPENMP
+// clang-format off
 #pragma omp parallel for schedule(static) num_threads(threads) if (threads > 1) \
     reduction(max : max_sweep)
+// clang-format on
 #endif
   for (long i = 0; i < n; ++i) {
     const Vec3 a = force[i] * inv_mass[i];
@@ -90,8 +95,10 @@ double BodyStore::integrate(double dt, int threads) {
                             : polyell::angular_velocity(q_principal[i], ang_mom[i], inv_i);
     }
     omega_half[i] = w_half;
-    if (spheres_only) origin[i] = pos[i];  // centroid at the origin; q_shape not kept
-    else update_derived(std::size_t(i));
+    if (spheres_only)
+      origin[i] = pos[i];  // centroid at the origin; q_shape not kept
+    else
+      update_derived(std::size_t(i));
     double moved = norm(vel[i]);
     if (sweep_radius[i] > 0.0) moved += sweep_radius[i] * norm(w_half);
     moved *= dt;

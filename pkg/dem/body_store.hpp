@@ -23,8 +23,8 @@ struct BodyStore {
   // Constants.
   std::vector<PolyEllipsoid> shape;
   std::vector<double> mass, inv_mass, bound, sweep_radius;
-  std::vector<Vec3> inv_inertia, centroid_local;   // principal frame; shape frame
-  std::vector<Quat> principal_in_shape;            // principal -> shape
+  std::vector<Vec3> inv_inertia, centroid_local;  // principal frame; shape frame
+  std::vector<Quat> principal_in_shape;           // principal -> shape
   std::vector<unsigned char> isotropic, blocked;
   std::vector<unsigned char> sphere;  // sphere shape: analytic contacts (bound is its radius)
   bool spheres_only = false;          // every body a sphere: see shape_orientation()
@@ -61,7 +61,9 @@ struct BodyStore {
     origin[i] = (c.x == 0.0 && c.y == 0.0 && c.z == 0.0) ? pos[i] : pos[i] - q_shape[i].rotate(c);
   }
   /// On-step velocity and angular velocity at t (the state's half-step values kicked by dt/2).
-  Vec3 velocity(std::size_t i, double dt) const { return vel[i] + force[i] * (inv_mass[i] * 0.5 * dt); }
+  Vec3 velocity(std::size_t i, double dt) const {
+    return vel[i] + force[i] * (inv_mass[i] * 0.5 * dt);
+  }
   Vec3 angular_velocity(std::size_t i, double dt) const;
   /// Leap-frog kick and drift of every body over dt, with the swept distances; returns the
   /// largest distance swept since the last rebuild.

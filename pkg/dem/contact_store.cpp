@@ -74,9 +74,10 @@ void ContactStore::index(const BodyStore& b) {
   for (std::size_t p = 0; p < pairs.size(); ++p) {
     const std::uint32_t i = pairs[p].i, j = pairs[p].j;
     pair_mass[p] = b.mass[i] * b.mass[j] / (b.mass[i] + b.mass[j]);
-    pair_radius[p] = b.sphere[i] && b.sphere[j]
-                         ? effective_radius(b.bound[i], b.bound[j], 1e-6 * std::min(b.bound[i], b.bound[j]))
-                         : 0.0;
+    pair_radius[p] =
+        b.sphere[i] && b.sphere[j]
+            ? effective_radius(b.bound[i], b.bound[j], 1e-6 * std::min(b.bound[i], b.bound[j]))
+            : 0.0;
   }
 }
 

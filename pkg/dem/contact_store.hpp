@@ -38,7 +38,7 @@ struct ContactStore {
     bool cold = false;    // this step's query started without a warm-start normal
     int iterations = -1;  // Newton iterations of this step's query; -1: no query
     double depth = 0.0, elastic = 0.0, damping_work = 0.0, friction_work = 0.0;
-    Vec3 force;           // on B (pairs) / on the wall (walls), N
+    Vec3 force;  // on B (pairs) / on the wall (walls), N
     Vec3 torque_a, torque_b;
     Vec3 point, normal;
   };
@@ -49,7 +49,7 @@ struct ContactStore {
   std::vector<PairState> pair_state;
   std::vector<Output> pair_out;
   std::vector<std::uint32_t> body_start, body_entries;  // CSR: 2 * pair + (body is B)
-  std::vector<PairState> wall_state;                     // n x walls
+  std::vector<PairState> wall_state;                    // n x walls
   std::vector<Output> wall_out;
   // Wall clearance certificate (n x walls): while travel[i] < wall_clear[i * nw + w] the body
   // has not moved far enough to reach wall w, whose contact is released and quiet (no output

@@ -79,10 +79,7 @@ DemScene::DemScene(std::vector<PolyEllipsoid> shapes, const std::vector<Vec3>& c
                    const std::vector<Quat>& orientations, const Material& material,
                    const Container& container, const SceneOptions& options,
                    const std::vector<std::size_t>* order)
-    : material_(material),
-      law_(material),
-      container_(container),
-      options_(options) {
+    : material_(material), law_(material), container_(container), options_(options) {
   const std::size_t n = shapes.size();
   if (n == 0) reject("a DEM scene needs at least one particle");
   check_count(centroids.size(), n, "positions");
@@ -205,7 +202,8 @@ void DemScene::reset_energy_reference() {
     const Vec3 up = options_.gravity * (-1.0 / g);
     double h_min = std::numeric_limits<double>::infinity();
     for (const Vec3& x : bodies_.pos) h_min = std::min(h_min, dot(up, x));
-    for (std::size_t i = 0; i < size(); ++i) scale += bodies_.mass[i] * g * (dot(up, bodies_.pos[i]) - h_min);
+    for (std::size_t i = 0; i < size(); ++i)
+      scale += bodies_.mass[i] * g * (dot(up, bodies_.pos[i]) - h_min);
   }
   energy_scale_ = scale;
 }
@@ -223,7 +221,8 @@ double DemScene::contact_stability_dt(std::string* culprit) const {
   // Mobility of body b at arm d (centroid -> contact point) along u: 1/m + (d x u)^T I^-1 (d x u);
   // its largest value over u is 1/m + the larger root of the rank-2 part (closed form).
   const auto along = [&](std::size_t b, const Vec3& d, const Vec3& u) {
-    if (bodies_.sweep_radius[b] == 0.0 || bodies_.blocked[b]) return bodies_.inv_mass[b];  // sphere: no lever arm
+    if (bodies_.sweep_radius[b] == 0.0 || bodies_.blocked[b])
+      return bodies_.inv_mass[b];  // sphere: no lever arm
     const Vec3 c = bodies_.q_principal[b].inverse_rotate(cross(d, u));
     const Vec3& a = bodies_.inv_inertia[b];
     return bodies_.inv_mass[b] + a.x * c.x * c.x + a.y * c.y * c.y + a.z * c.z * c.z;
@@ -283,9 +282,9 @@ double DemScene::contact_stability_dt(std::string* culprit) const {
     const Vec3 di = o.point - bodies_.pos[i], dj = o.point - bodies_.pos[j];
     const double normal = kn * (along(i, di, o.normal) + along(j, dj, o.normal));
     const double tangential = kt * (largest(i, di) + largest(j, dj));
-    const double roll =
-        rolling_mode(h.rolling_stiffness, max_inv_inertia(i) + max_inv_inertia(j),
-                     RollingResistance::inertia(bodies_.mass[i], norm(di), bodies_.mass[j], norm(dj)));
+    const double roll = rolling_mode(
+        h.rolling_stiffness, max_inv_inertia(i) + max_inv_inertia(j),
+        RollingResistance::inertia(bodies_.mass[i], norm(di), bodies_.mass[j], norm(dj)));
     consider(std::max(normal, tangential), roll, long(i), long(j), o.depth, kn);
   }
   const std::size_t nw = container_.walls.size();
@@ -296,8 +295,9 @@ double DemScene::contact_stability_dt(std::string* culprit) const {
       const ContactHistory& h = contacts_.wall_state[i * nw + k].history;
       const double kt = h.stiffness, kn = kt / ratio;
       const Vec3 d = o.point - bodies_.pos[i];
-      const double roll = rolling_mode(h.rolling_stiffness, max_inv_inertia(i),
-                                       RollingResistance::inertia(bodies_.mass[i], norm(d), inf, inf));
+      const double roll =
+          rolling_mode(h.rolling_stiffness, max_inv_inertia(i),
+                       RollingResistance::inertia(bodies_.mass[i], norm(d), inf, inf));
       consider(std::max(kn * along(i, d, o.normal), kt * largest(i, d)), roll, long(i),
                -1 - long(k), o.depth, kn);
     }
@@ -346,9 +346,10 @@ bool DemScene::check_guards() {
       }
       std::ostringstream msg;
       msg << "blow_up: runaway energy: the total energy rose by " << gain << " J ("
-          << gain / energy_scale_ << " x the " << energy_scale_ << " J available at the start) by step "
-          << iteration_ << " (t = " << time_ << " s); most energetic particle " << user_id(hot)
-          << ": position " << vec_text(bodies_.pos[hot]) << ", velocity " << vec_text(bodies_.velocity(hot, dt_))
+          << gain / energy_scale_ << " x the " << energy_scale_
+          << " J available at the start) by step " << iteration_ << " (t = " << time_
+          << " s); most energetic particle " << user_id(hot) << ": position "
+          << vec_text(bodies_.pos[hot]) << ", velocity " << vec_text(bodies_.velocity(hot, dt_))
           << ", angular velocity " << vec_text(bodies_.angular_velocity(hot, dt_));
       stop_reason_ = StopReason::BlowUp;
       stop_message_ = msg.str();
@@ -429,11 +430,13 @@ bool DemScene::check_blow_up() {
   const long bad = runaway_;
   if (bad >= static_cast<long>(size())) return false;
   std::ostringstream msg;
-  const bool finite = is_finite(bodies_.pos[bad]) && is_finite(bodies_.vel[bad]) && is_finite(bodies_.force[bad]);
-  msg << "blow_up: particle " << user_id(std::size_t(bad)) << (finite ? " exceeds the runaway speed " : " is not finite ")
-      << "at step " << iteration_ << " (t = " << time_ << " s): position " << vec_text(bodies_.pos[bad])
-      << ", velocity " << vec_text(bodies_.vel[bad]) << " (|v| = " << norm(bodies_.vel[bad])
-      << " m/s, limit " << runaway_speed_ << "), force " << vec_text(bodies_.force[bad]);
+  const bool finite =
+      is_finite(bodies_.pos[bad]) && is_finite(bodies_.vel[bad]) && is_finite(bodies_.force[bad]);
+  msg << "blow_up: particle " << user_id(std::size_t(bad))
+      << (finite ? " exceeds the runaway speed " : " is not finite ") << "at step " << iteration_
+      << " (t = " << time_ << " s): position " << vec_text(bodies_.pos[bad]) << ", velocity "
+      << vec_text(bodies_.vel[bad]) << " (|v| = " << norm(bodies_.vel[bad]) << " m/s, limit "
+      << runaway_speed_ << "), force " << vec_text(bodies_.force[bad]);
   stop_reason_ = StopReason::BlowUp;
   stop_message_ = msg.str();
   return true;
@@ -450,7 +453,9 @@ StopReason DemScene::run_to_rest(const RestCriterion& c) {
   for (const PolyEllipsoid& s : bodies_.shape) d += 2.0 * s.equivalent_radius();
   const double speed = rest_speed(c, norm(options_.gravity), d / double(size()));
   const auto body_speed = [&](std::size_t i) { return norm(bodies_.velocity(i, dt_)); };
-  const auto body_mass = [&](std::size_t i) { return bodies_.mass[i]; };  // internal order, as the speeds
+  const auto body_mass = [&](std::size_t i) {
+    return bodies_.mass[i];
+  };  // internal order, as the speeds
   long done = 0;
   while (done < c.max_steps) {
     const long k = std::min<long>(c.check_every, c.max_steps - done);
@@ -488,7 +493,8 @@ EnergyBudget DemScene::energy() const {
   for (std::size_t i = 0; i < size(); ++i) {
     e.kinetic += 0.5 * bodies_.mass[i] * norm2(bodies_.velocity(i, dt_));
     if (!bodies_.blocked[i])
-      e.kinetic += rotational_energy(bodies_.q_principal[i], bodies_.ang_mom[i] + bodies_.torque[i] * (0.5 * dt_),
+      e.kinetic += rotational_energy(bodies_.q_principal[i],
+                                     bodies_.ang_mom[i] + bodies_.torque[i] * (0.5 * dt_),
                                      bodies_.inv_inertia[i]);
     e.potential -= bodies_.mass[i] * dot(options_.gravity, bodies_.pos[i]);
   }
@@ -529,13 +535,17 @@ void DemScene::after_edit(const std::vector<unsigned char>& moved) {
   for (std::size_t i = 0; i < n; ++i) {
     bodies_.update_derived(i);
     bodies_.omega_half[i] =
-        bodies_.blocked[i] ? Vec3{} : polyell::angular_velocity(bodies_.q_principal[i], w[i], bodies_.inv_inertia[i]);
+        bodies_.blocked[i]
+            ? Vec3{}
+            : polyell::angular_velocity(bodies_.q_principal[i], w[i], bodies_.inv_inertia[i]);
   }
   const std::size_t nw = container_.walls.size();
   // Positions may have jumped without travel: no wall clearance holds any more.
-  std::fill(contacts_.wall_clear.begin(), contacts_.wall_clear.end(), -std::numeric_limits<double>::infinity());
+  std::fill(contacts_.wall_clear.begin(), contacts_.wall_clear.end(),
+            -std::numeric_limits<double>::infinity());
   for (std::size_t p = 0; p < contacts_.pairs.size(); ++p)
-    if (moved[contacts_.pairs[p].i] || moved[contacts_.pairs[p].j]) contacts_.pair_state[p] = PairState{};
+    if (moved[contacts_.pairs[p].i] || moved[contacts_.pairs[p].j])
+      contacts_.pair_state[p] = PairState{};
   for (std::size_t i = 0; i < n; ++i)
     if (moved[i])
       for (std::size_t k = 0; k < nw; ++k) contacts_.wall_state[i * nw + k] = PairState{};
@@ -562,7 +572,8 @@ void DemScene::set_centroids(const std::vector<Vec3>& centroids) {
   for (std::size_t u = 0; u < size(); ++u) {
     validate_finite(centroids[u], ("position of particle " + std::to_string(u)).c_str());
     const std::size_t i = bodies_.internal_of[u];
-    moved[i] = centroids[u].x != bodies_.pos[i].x || centroids[u].y != bodies_.pos[i].y || centroids[u].z != bodies_.pos[i].z;
+    moved[i] = centroids[u].x != bodies_.pos[i].x || centroids[u].y != bodies_.pos[i].y ||
+               centroids[u].z != bodies_.pos[i].z;
   }
   const std::vector<Vec3> previous = bodies_.pos;
   for (std::size_t u = 0; u < size(); ++u) bodies_.pos[bodies_.internal_of[u]] = centroids[u];
@@ -595,7 +606,8 @@ void DemScene::set_velocities(const std::vector<Vec3>& velocities) {
   for (std::size_t u = 0; u < size(); ++u)
     validate_finite(velocities[u], ("velocity of particle " + std::to_string(u)).c_str());
   for (std::size_t i = 0; i < size(); ++i)
-    bodies_.vel[i] = velocities[bodies_.user_of[i]] - bodies_.force[i] * (bodies_.inv_mass[i] * 0.5 * dt_);
+    bodies_.vel[i] =
+        velocities[bodies_.user_of[i]] - bodies_.force[i] * (bodies_.inv_mass[i] * 0.5 * dt_);
   after_edit(std::vector<unsigned char>(size(), 0));
 }
 
@@ -606,8 +618,9 @@ void DemScene::set_angular_velocities(const std::vector<Vec3>& omegas) {
   for (std::size_t i = 0; i < size(); ++i) {
     // L = R I R^T omega (principal frame), re-centred to t - dt/2 below.
     const Vec3 b = bodies_.q_principal[i].inverse_rotate(omegas[bodies_.user_of[i]]);
-    const Vec3 l = bodies_.q_principal[i].rotate({b.x / bodies_.inv_inertia[i].x, b.y / bodies_.inv_inertia[i].y,
-                                           b.z / bodies_.inv_inertia[i].z});
+    const Vec3 l = bodies_.q_principal[i].rotate({b.x / bodies_.inv_inertia[i].x,
+                                                  b.y / bodies_.inv_inertia[i].y,
+                                                  b.z / bodies_.inv_inertia[i].z});
     bodies_.ang_mom[i] = bodies_.blocked[i] ? Vec3{} : l - bodies_.torque[i] * (0.5 * dt_);
   }
   after_edit(std::vector<unsigned char>(size(), 0));

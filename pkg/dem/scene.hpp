@@ -216,9 +216,13 @@ class DemScene {
 
   // State (on-step estimates at time()).
   const Vec3& centroid(std::size_t i) const { return bodies_.pos[bodies_.internal_of[i]]; }
-  Quat orientation(std::size_t i) const { return bodies_.shape_orientation(bodies_.internal_of[i]); }
+  Quat orientation(std::size_t i) const {
+    return bodies_.shape_orientation(bodies_.internal_of[i]);
+  }
   Vec3 velocity(std::size_t i) const { return bodies_.velocity(bodies_.internal_of[i], dt_); }
-  Vec3 angular_velocity(std::size_t i) const { return bodies_.angular_velocity(bodies_.internal_of[i], dt_); }
+  Vec3 angular_velocity(std::size_t i) const {
+    return bodies_.angular_velocity(bodies_.internal_of[i], dt_);
+  }
   // Edits (e.g. from a YADE bridge). Each revalidates, resets the tangential history of the
   // contacts of bodies that moved, rebuilds the pair list and re-evaluates the forces at the
   // same instant (no dissipation is booked for the edit).
@@ -280,9 +284,10 @@ class DemScene {
   };
   /// Items per chunk of the contact pass: the unit of its parallel loops and of its sums.
   static constexpr std::size_t kPassChunk = 256;
-  void pair_chunk(std::size_t c, double dt_advance, Tally& t);
-  /// Returns the lowest runaway body of the chunk, or size().
-  long body_chunk(std::size_t c, double dt_advance, Tally& t);
+  void pair_chunk(std::size_t c, double dt_advance, bool scatter, Tally& t);
+  /// scatter (one thread): the pair loop has added the pairs' forces into the bodies'
+  /// resultant and torque. Returns the lowest runaway body of the chunk, or size().
+  long body_chunk(std::size_t c, double dt_advance, bool scatter, Tally& t);
   bool finish_body(std::size_t i, Vec3 force, Vec3 torque, double dt_advance);
   void release(PairState& state, ContactOutput& out, double dt_advance) const;
   /// Released with nothing left to book: release() would return at once.
@@ -313,8 +318,8 @@ class DemScene {
   double margin_ = 0.0, dt_crit_ = 0.0, dt_ = 0.0, runaway_speed_ = 0.0;
   double stability_dt_ = 0.0;  // of the contacts at the last rebuild, s
 
-  BodyStore bodies_;        // per body, in storage order: constants, state, forces
-  ContactStore contacts_;   // candidate pairs and walls: state and output per contact
+  BodyStore bodies_;                // per body, in storage order: constants, state, forces
+  ContactStore contacts_;           // candidate pairs and walls: state and output per contact
   std::vector<Tally> chunk_tally_;  // per chunk of the last contact pass: pairs, then bodies
 
   // Bookkeeping.

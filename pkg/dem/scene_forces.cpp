@@ -49,7 +49,8 @@ void DemScene::pair_contact(std::size_t p, double dt_advance) {
       return release(st, o, dt_advance);
     const Vec3& n = st.cache.normal;
     const double gap = bodies_.shape[i].support_value(bodies_.q_shape[i].inverse_rotate(n)) +
-                       bodies_.shape[j].support_value(bodies_.q_shape[j].inverse_rotate(-n)) - dot(n, centre_line);
+                       bodies_.shape[j].support_value(bodies_.q_shape[j].inverse_rotate(-n)) -
+                       dot(n, centre_line);
     if (gap < 0.0) {
       st.certified = true;
       st.cert_gap = gap;
@@ -60,9 +61,10 @@ void DemScene::pair_contact(std::size_t p, double dt_advance) {
   st.certified = false;
   const bool cold = !st.cache.valid;
   const ContactResult r =
-      spheres ? sphere_sphere_contact(bodies_.bound[i], bodies_.origin[i], bodies_.bound[j], bodies_.origin[j], &st.cache)
-              : contact(bodies_.shape[i], bodies_.origin[i], bodies_.q_shape[i], bodies_.shape[j], bodies_.origin[j], bodies_.q_shape[j],
-                        &st.cache, contact_options_);
+      spheres ? sphere_sphere_contact(bodies_.bound[i], bodies_.origin[i], bodies_.bound[j],
+                                      bodies_.origin[j], &st.cache)
+              : contact(bodies_.shape[i], bodies_.origin[i], bodies_.q_shape[i], bodies_.shape[j],
+                        bodies_.origin[j], bodies_.q_shape[j], &st.cache, contact_options_);
   if (!(r.depth > 0.0)) {
     release(st, o, dt_advance);
     o.not_converged = r.status == ContactStatus::NotConverged;
@@ -75,18 +77,18 @@ void DemScene::pair_contact(std::size_t p, double dt_advance) {
     }
     return;
   }
-  const double radius =
-      spheres ? contacts_.pair_radius[p]
-              : effective_radius(r.radius_a, r.radius_b, 1e-6 * std::min(bodies_.bound[i], bodies_.bound[j]));
+  const double radius = spheres
+                            ? contacts_.pair_radius[p]
+                            : effective_radius(r.radius_a, r.radius_b,
+                                               1e-6 * std::min(bodies_.bound[i], bodies_.bound[j]));
   contact_force(st, o, r, i, long(j), radius, contacts_.pair_mass[p], dt_advance);
   o.not_converged = r.status == ContactStatus::NotConverged;
   o.iterations = r.iterations;
   o.cold = cold;
 }
 
-void DemScene::contact_force(PairState& st, ContactOutput& o, const ContactResult& r,
-                             std::size_t i, long j, double radius, double mass,
-                             double dt_advance) const {
+void DemScene::contact_force(PairState& st, ContactOutput& o, const ContactResult& r, std::size_t i,
+                             long j, double radius, double mass, double dt_advance) const {
   // Body i is A; B is body j, or for j < 0 a wall: at rest, of infinite mass and arm.
   if (!st.active) {
     st.active = true;
@@ -104,13 +106,16 @@ void DemScene::contact_force(PairState& st, ContactOutput& o, const ContactResul
   k.effective_mass = mass;
   k.velocity = wall ? -va : (bodies_.vel[b] + cross(bodies_.omega_half[b], arm_b)) - va;
   k.displacement = k.velocity * dt_advance;
-  k.spin = 0.5 * dot(wall ? bodies_.omega_half[i] : bodies_.omega_half[i] + bodies_.omega_half[b], r.normal);
+  k.spin = 0.5 * dot(wall ? bodies_.omega_half[i] : bodies_.omega_half[i] + bodies_.omega_half[b],
+                     r.normal);
   if (law_.rolling().enabled()) {
     const double inf = std::numeric_limits<double>::infinity();
     const double la = norm(arm_a), lb = wall ? inf : norm(arm_b);
-    k.angular_velocity = wall ? -bodies_.omega_half[i] : bodies_.omega_half[b] - bodies_.omega_half[i];
+    k.angular_velocity =
+        wall ? -bodies_.omega_half[i] : bodies_.omega_half[b] - bodies_.omega_half[i];
     k.rolling_radius = RollingResistance::radius(la, lb);
-    k.rolling_inertia = RollingResistance::inertia(bodies_.mass[i], la, wall ? inf : bodies_.mass[b], lb);
+    k.rolling_inertia =
+        RollingResistance::inertia(bodies_.mass[i], la, wall ? inf : bodies_.mass[b], lb);
   }
   ContactForces f;
   law_.evaluate(k, dt_advance, st.history, f);
@@ -148,21 +153,25 @@ void DemScene::wall_contacts(std::size_t i, double dt_advance) {
       continue;
     }
     const ContactResult r =
-        bodies_.sphere[i] ? sphere_wall_contact(bodies_.bound[i], bodies_.origin[i], wall.point, wall.normal)
-                   : wall_contact(bodies_.shape[i], bodies_.origin[i], bodies_.q_shape[i], wall.point, wall.normal);
+        bodies_.sphere[i]
+            ? sphere_wall_contact(bodies_.bound[i], bodies_.origin[i], wall.point, wall.normal)
+            : wall_contact(bodies_.shape[i], bodies_.origin[i], bodies_.q_shape[i], wall.point,
+                           wall.normal);
     if (!(r.depth > 0.0)) {
       release(st, o, dt_advance);
       continue;
     }
-    contact_force(st, o, r, i, -1, effective_radius(r.radius_a, r.radius_b, 1e-6 * bodies_.bound[i]),
+    contact_force(st, o, r, i, -1,
+                  effective_radius(r.radius_a, r.radius_b, 1e-6 * bodies_.bound[i]),
                   bodies_.mass[i], dt_advance);
   }
 }
 
 inline bool DemScene::runaway(std::size_t i) const {
   // Not finite, or faster than the runaway speed (check_blow_up() reports it).
-  const bool finite = is_finite(bodies_.pos[i]) && is_finite(bodies_.vel[i]) && is_finite(bodies_.force[i]) &&
-                      is_finite(bodies_.ang_mom[i]) && std::isfinite(bodies_.q_principal[i].w);
+  const bool finite = is_finite(bodies_.pos[i]) && is_finite(bodies_.vel[i]) &&
+                      is_finite(bodies_.force[i]) && is_finite(bodies_.ang_mom[i]) &&
+                      std::isfinite(bodies_.q_principal[i].w);
   return !finite || norm2(bodies_.vel[i]) > runaway_speed_ * runaway_speed_;
 }
 
@@ -178,9 +187,10 @@ bool DemScene::finish_body(std::size_t i, Vec3 f, Vec3 t, double dt_advance) {
       tl[c] = -lambda * std::fabs(t[c]) * sign(bodies_.omega_half[i][c]);
     }
     bodies_.local_work[i] = dt_advance > 0.0
-                         ? -0.5 * dt_advance * (dot(bodies_.local_force[i] + fl, bodies_.vel[i]) +
-                                                dot(bodies_.local_torque[i] + tl, bodies_.omega_half[i]))
-                         : 0.0;
+                                ? -0.5 * dt_advance *
+                                      (dot(bodies_.local_force[i] + fl, bodies_.vel[i]) +
+                                       dot(bodies_.local_torque[i] + tl, bodies_.omega_half[i]))
+                                : 0.0;
     bodies_.local_force[i] = fl;
     bodies_.local_torque[i] = tl;
     f += fl;
@@ -212,26 +222,38 @@ void tally(const Output& o, Tally& t) {
 
 }  // namespace
 
-void DemScene::pair_chunk(std::size_t c, double dt_advance, Tally& out) {
+void DemScene::pair_chunk(std::size_t c, double dt_advance, bool scatter, Tally& out) {
   // Summed on the stack and stored once: the chunks' tallies share cache lines.
   Tally t;
   const std::size_t end = std::min(contacts_.pairs.size(), (c + 1) * kPassChunk);
   for (std::size_t p = c * kPassChunk; p < end; ++p) {
     pair_contact(p, dt_advance);
-    tally(contacts_.pair_out[p], t);  // while the output is in cache
+    const ContactOutput& o = contacts_.pair_out[p];
+    tally(o, t);  // while the output is in cache
+    if (!scatter || !o.active) continue;
+    const std::uint32_t i = contacts_.pairs[p].i, j = contacts_.pairs[p].j;
+    bodies_.resultant[i] -= o.force;
+    bodies_.torque[i] += o.torque_a;
+    bodies_.resultant[j] += o.force;
+    bodies_.torque[j] += o.torque_b;
   }
   out = t;
 }
 
-long DemScene::body_chunk(std::size_t c, double dt_advance, Tally& out) {
+long DemScene::body_chunk(std::size_t c, double dt_advance, bool scatter, Tally& out) {
   Tally t;  // as in pair_chunk
   // A body's force in a fixed order: gravity, its pairs in pair order, its walls in wall order.
+  // Scattered by the pair loop (one thread) or gathered here from the outputs: the same sums.
   const std::size_t end = std::min(size(), (c + 1) * kPassChunk), nw = container_.walls.size();
   long bad = long(size());
   for (std::size_t i = c * kPassChunk; i < end; ++i) {
     if (nw > 0) wall_contacts(i, dt_advance);
     Vec3 f = options_.gravity * bodies_.mass[i], tq;
-    for (std::uint32_t e = contacts_.body_start[i]; e < contacts_.body_start[i + 1]; ++e) {
+    if (scatter) {
+      f = bodies_.resultant[i];
+      tq = bodies_.torque[i];
+    }
+    for (std::uint32_t e = contacts_.body_start[i]; e < contacts_.body_start[i + 1] && !scatter; ++e) {
       const std::uint32_t entry = contacts_.body_entries[e];
       const ContactOutput& o = contacts_.pair_out[entry >> 1];
       if (!o.active) continue;
@@ -261,24 +283,38 @@ long DemScene::body_chunk(std::size_t c, double dt_advance, Tally& out) {
 
 void DemScene::compute_forces(double dt_advance) {
   // One pass, whatever the thread count: the pairs in chunks (narrow phase, law, tallies),
-  // then the bodies in chunks (walls, forces gathered, damping). Each chunk's tallies are one
+  // then the bodies in chunks (walls, forces, damping). Each chunk's tallies are one
   // sequential sum, the chunks' sums are added in chunk order: the same bits on any number of
-  // threads, and on one thread the loops a serial pass would run. Both loops are split
-  // statically: the pairs are sorted by body, so a thread gathers mostly the outputs it wrote
-  // (dynamic chunks sent them to the other core: 1.5x instead of 1.9-2.1x on two threads, 10^4
-  // spheres).
+  // threads. The serial policy (one thread) adds each pair's force to its two bodies as it is
+  // computed, the parallel one gathers each body's pairs in the body loop: the same order of
+  // the same terms (gravity, the pairs in pair order, the walls), so the same bits, and one
+  // thread does not re-read the outputs (the gather cost 15-20 % at 10^4 carrots). Both loops
+  // are split statically: the pairs are sorted by body, so a thread gathers mostly the outputs
+  // it wrote (dynamic chunks sent them to the other core: 1.5x instead of 1.9-2.1x on two
+  // threads, 10^4 spheres).
+  const bool scatter = threads_ == 1;
+  if (scatter) {
+    for (std::size_t i = 0; i < size(); ++i) {
+      bodies_.resultant[i] = options_.gravity * bodies_.mass[i];
+      bodies_.torque[i] = Vec3{};
+    }
+  }
   const std::size_t pair_chunks = (contacts_.pairs.size() + kPassChunk - 1) / kPassChunk;
   const std::size_t body_chunks = (size() + kPassChunk - 1) / kPassChunk;
   chunk_tally_.assign(pair_chunks + body_chunks, Tally{});  // capacity kept: no allocation
   Tally* part = chunk_tally_.data();
   const long npc = long(pair_chunks), nbc = long(body_chunks);
   POLYELL_PARALLEL_FOR(threads_)
-  for (long c = 0; c < npc; ++c) pair_chunk(std::size_t(c), dt_advance, part[c]);
+  for (long c = 0; c < npc; ++c) pair_chunk(std::size_t(c), dt_advance, scatter, part[c]);
   long bad = long(size());
 #ifdef _OPENMP
-#pragma omp parallel for schedule(static) num_threads(threads_) if (threads_ > 1) reduction(min : bad)
+// clang-format off
+#pragma omp parallel for schedule(static) num_threads(threads_) if (threads_ > 1) \
+    reduction(min : bad)
+// clang-format on
 #endif
-  for (long c = 0; c < nbc; ++c) bad = std::min(bad, body_chunk(std::size_t(c), dt_advance, part[npc + c]));
+  for (long c = 0; c < nbc; ++c)
+    bad = std::min(bad, body_chunk(std::size_t(c), dt_advance, scatter, part[npc + c]));
   runaway_ = bad;
   Tally sum;
   for (const Tally& t : chunk_tally_) sum += t;
@@ -301,8 +337,9 @@ double DemScene::mean_contact_force() const {
   const auto add = [](const ContactOutput& o, double& t) {
     if (o.active) t += norm(o.force);
   };
-  double sum = chunked_sum<double>(contacts_.pair_out.size(), threads_,
-                                   [&](std::size_t p, double& t) { add(contacts_.pair_out[p], t); });
+  double sum =
+      chunked_sum<double>(contacts_.pair_out.size(), threads_,
+                          [&](std::size_t p, double& t) { add(contacts_.pair_out[p], t); });
   sum += chunked_sum<double>(contacts_.wall_out.size(), threads_,
                              [&](std::size_t k, double& t) { add(contacts_.wall_out[k], t); });
   return active_contacts_ > 0 ? sum / double(active_contacts_) : 0.0;

@@ -210,7 +210,8 @@ void DemScene::load_state(const std::string& snapshot) {
   for (std::size_t i = 0; i < n; ++i) {
     const auto& a = bodies_.shape[i].semi_axes();
     for (int k = 0; k < 6; ++k)
-      r.expect_same(a[k], "particle " + std::to_string(bodies_.user_of[i]) + " semi-axis " + std::to_string(k));
+      r.expect_same(a[k], "particle " + std::to_string(bodies_.user_of[i]) + " semi-axis " +
+                              std::to_string(k));
   }
   check_material(r, material_);
   r.get_count(container_.walls.size());

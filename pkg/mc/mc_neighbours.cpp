@@ -131,8 +131,10 @@ void MonteCarloPacking::adapt_skin() {
   const long lasted = steps() - last_rebuild_;
   last_rebuild_ = steps();
   double skin = skin_;
-  if (lasted <= 2) skin = std::min(skin * kFactor, skin_max_);
-  else if (lasted >= 4) skin = std::max(skin / kFactor, skin_min_);
+  if (lasted <= 2)
+    skin = std::min(skin * kFactor, skin_max_);
+  else if (lasted >= 4)
+    skin = std::max(skin / kFactor, skin_min_);
   if (opt_.boundary == McBoundary::Periodic && skin > skin_) {
     // Keep every inflated box (width w + 2 skin) under half the period along each axis, as
     // find_candidates' fast path needs; a widening never goes below the current skin.
@@ -193,8 +195,7 @@ void MonteCarloPacking::merge_pairs(double margin) {
       if (ob > bodies || (ob == bodies && images_[o] >= code)) break;
       ++o;
     }
-    const bool kept =
-        o < old && body_key(keys_[o].i, keys_[o].j) == bodies && images_[o] == code;
+    const bool kept = o < old && body_key(keys_[o].i, keys_[o].j) == bodies && images_[o] == code;
     Pair& p = next_pairs_[k];
     p.i = c.i;
     p.j = c.j;
