@@ -67,8 +67,7 @@ void BodyStore::init(std::vector<PolyEllipsoid> shapes, const Material& material
 
 Vec3 BodyStore::angular_velocity(std::size_t i, double dt) const {
   if (blocked[i]) return {};
-  return polyell::angular_velocity(q_principal[i], ang_mom[i] + torque[i] * (0.5 * dt),
-                                   inv_inertia[i]);
+  return polyell::angular_velocity(q_principal[i], angular_momentum(i, dt), inv_inertia[i]);
 }
 
 double BodyStore::integrate(double dt, int threads) {

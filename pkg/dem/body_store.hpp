@@ -65,6 +65,10 @@ struct BodyStore {
     return vel[i] + force[i] * (inv_mass[i] * 0.5 * dt);
   }
   Vec3 angular_velocity(std::size_t i, double dt) const;
+  /// On-step angular momentum at t (the state's L(t - dt/2) kicked by dt/2).
+  Vec3 angular_momentum(std::size_t i, double dt) const {
+    return ang_mom[i] + torque[i] * (0.5 * dt);
+  }
   /// Leap-frog kick and drift of every body over dt, with the swept distances; returns the
   /// largest distance swept since the last rebuild.
   double integrate(double dt, int threads);

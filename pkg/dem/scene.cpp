@@ -493,8 +493,7 @@ EnergyBudget DemScene::energy() const {
   for (std::size_t i = 0; i < size(); ++i) {
     e.kinetic += 0.5 * bodies_.mass[i] * norm2(bodies_.velocity(i, dt_));
     if (!bodies_.blocked[i])
-      e.kinetic += rotational_energy(bodies_.q_principal[i],
-                                     bodies_.ang_mom[i] + bodies_.torque[i] * (0.5 * dt_),
+      e.kinetic += rotational_energy(bodies_.q_principal[i], bodies_.angular_momentum(i, dt_),
                                      bodies_.inv_inertia[i]);
     e.potential -= bodies_.mass[i] * dot(options_.gravity, bodies_.pos[i]);
   }
@@ -530,7 +529,7 @@ void DemScene::after_edit(const std::vector<unsigned char>& moved) {
   std::vector<Vec3> v(n), w(n);
   for (std::size_t i = 0; i < n; ++i) {
     v[i] = bodies_.velocity(i, dt_);
-    w[i] = bodies_.ang_mom[i] + bodies_.torque[i] * (0.5 * dt_);
+    w[i] = bodies_.angular_momentum(i, dt_);
   }
   for (std::size_t i = 0; i < n; ++i) {
     bodies_.update_derived(i);

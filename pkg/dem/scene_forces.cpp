@@ -248,21 +248,23 @@ long DemScene::body_chunk(std::size_t c, double dt_advance, bool scatter, Tally&
   long bad = long(size());
   for (std::size_t i = c * kPassChunk; i < end; ++i) {
     if (nw > 0) wall_contacts(i, dt_advance);
-    Vec3 f = options_.gravity * bodies_.mass[i], tq;
+    Vec3 f, tq;
     if (scatter) {
       f = bodies_.resultant[i];
       tq = bodies_.torque[i];
-    }
-    for (std::uint32_t e = contacts_.body_start[i]; e < contacts_.body_start[i + 1] && !scatter; ++e) {
-      const std::uint32_t entry = contacts_.body_entries[e];
-      const ContactOutput& o = contacts_.pair_out[entry >> 1];
-      if (!o.active) continue;
-      if (entry & 1u) {
-        f += o.force;
-        tq += o.torque_b;
-      } else {
-        f -= o.force;
-        tq += o.torque_a;
+    } else {
+      f = options_.gravity * bodies_.mass[i];
+      for (std::uint32_t e = contacts_.body_start[i]; e < contacts_.body_start[i + 1]; ++e) {
+        const std::uint32_t entry = contacts_.body_entries[e];
+        const ContactOutput& o = contacts_.pair_out[entry >> 1];
+        if (!o.active) continue;
+        if (entry & 1u) {
+          f += o.force;
+          tq += o.torque_b;
+        } else {
+          f -= o.force;
+          tq += o.torque_a;
+        }
       }
     }
     for (std::size_t w = 0; w < nw; ++w) {
