@@ -18,8 +18,9 @@
 //
 // Jamming control (O'Hern, Silbert, Liu & Nagel, PRE 68 (2003) 011306: grow or shrink at
 // each energy minimum, by bisection, until the minimum's overlaps are small but non-zero).
-// A minimum: the rms net move |t|_rms = |a| / (sum m)^(1/2) below force_tolerance x eps x
-// mean R (the net move of a particle small against its overlaps). There
+// A minimum: the rms net move |t|_rms = |a| / (sum m)^(1/2), the sum over the particles that
+// touch, below force_tolerance x eps x mean R (the net move of a particle small against its
+// overlaps). There
 //   eps > tolerance             over-compressed: the box expands by e = (eps - tolerance / 2)
 //                               / c, where c = d eps / d strain, 1 at first (an affine strain
 //                               lowers each overlap by its share of the pair's size), then
@@ -30,10 +31,13 @@
 //                               network just above jamming).
 // At any step, eps < tolerance / 10 (the overlaps vanish: the minimum is at zero energy,
 // below jamming): the box shrinks by h = tolerance / 2 at first, twice the last compression
-// after a compression, half the last expansion after an expansion. After a rescaling FIRE
-// starts again from rest.
+// (at most 1/4) after a compression, half the last expansion after an expansion; a periodic
+// box by at most half its room above the largest particle diameter (a box loose down to that
+// limit cannot jam: std::invalid_argument).
+// After a rescaling FIRE starts again from rest.
 #include <algorithm>
 #include <cmath>
+#include <sstream>
 
 #include "base/parallel.hpp"
 #include "mc/mc_packing.hpp"
@@ -48,6 +52,8 @@ constexpr int kDelay = 5;
 constexpr double kGrow = 1.1, kShrink = 0.5, kAlphaStart = 0.1, kAlphaShrink = 0.99;
 // Overlaps below this x tolerance (mean relative) have vanished: the packing is unjammed.
 constexpr double kVanished = 0.1;
+// The largest compression of one rescaling (relative): the doubling steps stop there.
+constexpr double kMaxCompression = 0.25;
 
 }  // namespace
 
@@ -70,8 +76,23 @@ bool MonteCarloPacking::fire_step(double eps) {
   };
   if (eps < kVanished * tol) {
     double h = 0.5 * tol;
-    if (last_scale_ < 0.0) h = -2.0 * last_scale_;
+    if (last_scale_ < 0.0) h = std::min(-2.0 * last_scale_, kMaxCompression);
     if (last_scale_ > 0.0) h = 0.5 * last_scale_;
+    // A periodic box must stay wider than every particle (no particle meets its own image):
+    // a compression takes at most half the room left, and a packing still loose within the
+    // tolerance of that limit cannot jam (one particle, say).
+    if (opt_.boundary == McBoundary::Periodic) {
+      const double smallest = std::min({box_size_.x, box_size_.y, box_size_.z});
+      const double room = 1.0 - max_extent_ / smallest;
+      if (!(room > tol)) {
+        std::ostringstream msg;
+        msg << "cannot jam " << size() << " particles: the periodic box's smallest side "
+            << smallest << " m is down to the largest particle diameter " << max_extent_
+            << " m and the packing is still loose (use more particles)";
+        throw std::invalid_argument(msg.str());
+      }
+      h = std::min(h, 0.5 * room);
+    }
     return rescale(-h);
   }
 
@@ -87,7 +108,12 @@ bool MonteCarloPacking::fire_step(double eps) {
     net_move(static_cast<std::size_t>(i), false, net_t_[i], net_r_[i], nn, count);
   }
   const bool turn = opt_.rotation;
+  // The minimum test's rms is over the particles that touch (an overlap or a wall): where a
+  // few overlaps are left in a dilute packing, an rms over all particles would be diluted
+  // by the free ones and find a false minimum (300 carrots at phi 0.5 "jammed" with 2-7
+  // overlapping pairs).
   double power = 0.0, ff = 0.0, vv = 0.0, mass = 0.0;
+  const bool walls = opt_.boundary == McBoundary::Walls;
   for (std::size_t i = 0; i < n; ++i) {
     const double m = mass_[i];
     const Vec3& t = net_t_[i];
@@ -103,9 +129,9 @@ bool MonteCarloPacking::fire_step(double eps) {
     power += m * p;
     ff += m * f;
     vv += m * w;
-    mass += m;
+    if (adj_start_[i + 1] > adj_start_[i] || (walls && walls_[i].count > 0)) mass += m;
   }
-  if (std::sqrt(ff / mass) < opt_.force_tolerance * eps * mean_radius_) {
+  if (mass > 0.0 && std::sqrt(ff / mass) < opt_.force_tolerance * eps * mean_radius_) {
     if (eps <= tol) return true;
     double e = eps - 0.5 * tol;
     if (last_scale_ > 0.0 && last_minimum_ > eps)

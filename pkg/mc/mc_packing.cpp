@@ -240,15 +240,16 @@ long MonteCarloPacking::step(long k) {
     const double eps = reduce_overlap();
     eps_history_.push_back(eps);
     phi_history_.push_back(packing_fraction());
-    // The finish begins at the first eps below finish_overlap and not below the tolerance: a
-    // configuration whose overlaps are already below it (none at all, say) has nothing to
-    // relax and converges as it is; a dilute start with overlaps (phi0 = 0.3) descends, then
-    // the Fire finish compresses it until it jams.
-    if (!finishing_ && eps < opt_.finish_overlap && !(eps < opt_.tolerance)) {
+    // The finish begins at the first eps below finish_overlap. The Fire finish's convergence
+    // is a jammed minimum, so it takes over at any eps below that, none at all included: a
+    // dilute or overlap-free start is compressed until it jams. The least-squares finish
+    // converges below the tolerance: a configuration already there converges as it is.
+    const bool fire_finish = opt_.finish == McFinish::Fire;
+    if (!finishing_ && eps < opt_.finish_overlap && (fire_finish || !(eps < opt_.tolerance))) {
       finishing_ = true;
-      if (opt_.finish == McFinish::Fire) fire_reset();
+      if (fire_finish) fire_reset();
     }
-    const bool fire = finishing_ && opt_.finish == McFinish::Fire;
+    const bool fire = finishing_ && fire_finish;
     const bool jammed = fire ? fire_step(eps) : eps < opt_.tolerance;
     if (jammed) {
       converged_ = true;

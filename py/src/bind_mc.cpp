@@ -65,7 +65,8 @@ window), "stall" (x(1 + growth_rate) on the same condition), "proportional"
 overlapping pairs of depth/(R_i+R_j), R = volume-equivalent radius (walls: depth/(2R_i)).
 Below finish_overlap the finish takes over: "fire" (default) minimises the overlap energy at
 fixed volume by FIRE and rescales the box at each minimum (O'Hern et al. 2003) until a minimum
-keeps tolerance/10 <= eps <= tolerance: converged = jammed; "least-squares" combines the moves by
+keeps tolerance/10 <= eps <= tolerance: converged = jammed (an overlap-free start too is
+compressed until it jams); "least-squares" combines the moves by
 least squares with the growth going on: converged when eps < tolerance.
 
 Options (McOptions fields, by keyword or ``options=``): boundary "periodic"|"walls"; weight "pair" (w_ij = m_j/(m_i+m_j)) | "as-written"

@@ -18,6 +18,7 @@ def test_two_spheres_separate_in_one_step_with_pair_weight():
         orientations=[[1, 0, 0, 0], [1, 0, 0, 0]],
         box_size=40.0,
         growth="none",
+        finish="least-squares",  # converged below the tolerance (the Fire default would jam them)
     )
     before = mc.positions.copy()
     assert mc.step() == 1
@@ -43,6 +44,19 @@ def test_monodisperse_spheres_reach_random_close_packing():
     assert set(c) == {"i", "j", "point", "normal", "depth"}
     assert np.all(c["i"] < c["j"]) and np.all(c["depth"] > -0.01)
     assert mc.coordination_number(gap_tolerance=0.01) == pytest.approx(2 * len(c["i"]) / 400)
+
+
+def test_fire_finish_does_not_take_a_dilute_minimum_for_jamming():
+    # 300 carrots placed at phi0 = 0.5: the descent leaves two overlapping pairs among free
+    # particles. An rms net move over all particles (diluted by the free ones) took that
+    # for a jammed minimum ("converged" at phi 0.50, Z 3.4); over the touching particles it
+    # is not one, and the finish compresses the packing until it jams (the default's phi
+    # ~0.715, Z without rattlers ~9.5 for these carrots).
+    axes = polyell.assembly("carrot", 300, seed=5)
+    mc = MonteCarloPacking(axes, seed=5, phi0=0.5, threads=1)
+    assert mc.run(max_steps=30000)
+    assert mc.packing_fraction > 0.69
+    assert mc.overlap_count > 3 * 300
 
 
 def test_rotation_lowers_overlap_faster_than_translation():

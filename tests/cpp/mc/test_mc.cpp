@@ -146,7 +146,8 @@ TEST(McRng, UniformAndRotationsAreWellFormed) {
 
 TEST(McPair, TwoSpheresSeparateInOneStepWithPairWeight) {
   for (double rb : {1.0, 2.0}) {
-    const McOptions o = no_growth();
+    McOptions o = no_growth();
+    o.finish = McFinish::LeastSquares;  // converged below the tolerance (Fire would jam them)
     const Vec3 ca{10, 10, 10}, cb{10 + 0.6 * (1.0 + rb), 10.3, 9.8};
     MonteCarloPacking mc = two_bodies(sphere_axes(1.0), sphere_axes(rb), ca, cb, o);
     ASSERT_GT(pair_depth(mc, 0, 1), 0.3);
@@ -210,11 +211,25 @@ TEST(McPair, EllipsoidPairTranslationClosesTheOverlapExactly) {
 TEST(McPair, WallPushesABodyBackInside) {
   McOptions o = no_growth();
   o.boundary = McBoundary::Walls;
+  o.finish = McFinish::LeastSquares;
   MonteCarloPacking mc({sphere_axes(1.0)}, {Vec3{0.5, 5, 5}}, {Quat{}}, {0, 0, 0}, {10, 10, 10}, o);
   mc.step(1);
   EXPECT_NEAR(mc.centroids()[0].x, 1.0, 1e-12);
   mc.step(1);
   EXPECT_TRUE(mc.converged());
+  // The Fire default jams it instead: the walls close in until the sphere touches all six
+  // (a cube of side 2 R, phi = pi / 6), a minimum with overlaps below the tolerance.
+  o.finish = McFinish::Fire;
+  MonteCarloPacking jam({sphere_axes(1.0)}, {Vec3{0.5, 5, 5}}, {Quat{}}, {0, 0, 0}, {10, 10, 10}, o);
+  ASSERT_TRUE(jam.run(5000));
+  EXPECT_NEAR(jam.packing_fraction(), std::acos(-1.0) / 6.0, 1e-3);
+  EXPECT_EQ(jam.overlap_count(), 6u);
+  // One particle in a periodic box cannot jam (it never meets its own image): refused by
+  // name once the box is down to its diameter.
+  McOptions periodic = no_growth();
+  periodic.phi0 = 0.3;
+  MonteCarloPacking lone({sphere_axes(1.0)}, 0, periodic);
+  EXPECT_NE(test::refusal([&] { lone.run(5000); }).find("cannot jam 1 particles"), std::string::npos);
 }
 
 TEST(McPacking, DenseMonodisperseSpheresRelaxIntoRandomClosePacking) {
@@ -306,6 +321,17 @@ TEST(McPacking, FireFinishCompressesAnUnjammedStartToJamming) {
   ASSERT_TRUE(d.run(20000));
   EXPECT_GT(d.packing_fraction(), 0.62);
   EXPECT_GT(backbone_z(d, 2e-4), 5.7);
+  // A start already below the tolerance (the least-squares preset's packing, unjammed by
+  // its Z) is not taken as converged by the Fire finish: it is compressed until it jams.
+  MonteCarloPacking relaxed(axes, 3, mc_preset("least-squares"));
+  ASSERT_TRUE(relaxed.run(20000));
+  MonteCarloPacking again(axes, relaxed.centroids(), relaxed.orientations(), relaxed.box_lo(),
+                          relaxed.box_size(), McOptions{});
+  ASSERT_TRUE(again.run(20000));
+  EXPECT_GE(again.jamming_cycles(), 1);
+  EXPECT_GT(again.packing_fraction(), relaxed.packing_fraction());
+  EXPECT_GT(backbone_z(again, 2e-4), 5.7);
+  EXPECT_LT(backbone_z(again, 2e-4), 6.3);
 }
 
 TEST(McPacking, RotationLowersTheOverlapFasterThanTranslation) {
