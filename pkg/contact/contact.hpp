@@ -98,6 +98,24 @@ inline ContactResult sphere_sphere_contact(double ra, const Vec3& ca, double rb,
   return r;
 }
 
+/// The separating-plane certificate of two posed bodies along a unit normal n (A -> B):
+///   g(n) = h_A(n) + h_B(-n) - n . (o_B - o_A)   (o: the shape-frame origins, centre_line =
+/// o_B - o_A with any periodic image), the Minkowski difference's support value, so g(n) >=
+/// the signed depth min_n g (gap_solver.hpp): g(n) < 0 proves the pair apart by at least
+/// -g(n) without a kernel query. The engines ask it along the last query's normal, which
+/// usually still separates a pair that stays apart (the DEM, the Monte Carlo relaxation, the
+/// YADE functor). Rotations as quaternions or matrices (shape -> world).
+inline double plane_gap(const PolyEllipsoid& a, const Quat& qa, const PolyEllipsoid& b,
+                        const Quat& qb, const Vec3& n, const Vec3& centre_line) {
+  return a.support_value(qa.inverse_rotate(n)) + b.support_value(qb.inverse_rotate(-n)) -
+         dot(n, centre_line);
+}
+inline double plane_gap(const PolyEllipsoid& a, const Mat3& ra, const PolyEllipsoid& b,
+                        const Mat3& rb, const Vec3& n, const Vec3& centre_line) {
+  return a.support_value(ra.transpose_times(n)) + b.support_value(rb.transpose_times(-n)) -
+         dot(n, centre_line);
+}
+
 /// A against the half-space behind a plane: plane_normal (unit) points out of the wall into
 /// the free side. Fields as for contact(), B being the wall (radius_b = +inf).
 ContactResult wall_contact(const PolyEllipsoid& a, const Vec3& pos_a, const Quat& quat_a,

@@ -47,10 +47,8 @@ void DemScene::pair_contact(std::size_t p, double dt_advance) {
     // (5 % allowance for the rotation within a step).
     if (st.certified && 1.05 * (travel - st.cert_travel) < -st.cert_gap)
       return release(st, o, dt_advance);
-    const Vec3& n = st.cache.normal;
-    const double gap = bodies_.shape[i].support_value(bodies_.q_shape[i].inverse_rotate(n)) +
-                       bodies_.shape[j].support_value(bodies_.q_shape[j].inverse_rotate(-n)) -
-                       dot(n, centre_line);
+    const double gap = plane_gap(bodies_.shape[i], bodies_.q_shape[i], bodies_.shape[j],
+                                 bodies_.q_shape[j], st.cache.normal, centre_line);
     if (gap < 0.0) {
       st.certified = true;
       st.cert_gap = gap;

@@ -165,7 +165,6 @@ class MonteCarloPacking {
   bool needs_rebuild() const;
   void set_reference_poses();
   void index_pairs();
-  double support(std::size_t i, const Vec3& n) const;
   bool separated(const Pair& p, const Vec3& offset) const;
   void find_near_pairs();
   void evaluate_pairs();

@@ -82,14 +82,10 @@ void MonteCarloPacking::weights(std::size_t i, std::size_t j, double& wi, double
   }
 }
 
-inline double MonteCarloPacking::support(std::size_t i, const Vec3& n) const {
-  return dot(n, origin_[i]) + shapes_[i].support_value(rot_[i].transpose_times(n));
-}
-
 bool MonteCarloPacking::separated(const Pair& p, const Vec3& offset) const {
-  // For a near pair (boxes overlap): bounding spheres apart, or a separating plane:
-  // h_i(n) + h_j(-n) < 0 is an exact certificate of no overlap, so the kernel is not needed
-  // for pairs that stay apart.
+  // For a near pair (boxes overlap): bounding spheres apart, or a separating plane
+  // (plane_gap < 0, contact.hpp) is an exact certificate of no overlap, so the kernel is not
+  // needed for pairs that stay apart.
   const Vec3 d = origin_[p.j] + offset - origin_[p.i];
   const double reach = bound_[p.i] + bound_[p.j];
   const double d2 = norm2(d);
@@ -103,9 +99,7 @@ bool MonteCarloPacking::separated(const Pair& p, const Vec3& offset) const {
     if (!(d2 > 0.0)) return false;
     n = d / std::sqrt(d2);
   }
-  // Both supports inline: their square roots overlap instead of waiting one for the other.
-  const double hi = support(p.i, n), hj = support(p.j, -n);
-  return hi + (hj - dot(n, offset)) < 0.0;
+  return plane_gap(shapes_[p.i], rot_[p.i], shapes_[p.j], rot_[p.j], n, d) < 0.0;
 }
 
 void MonteCarloPacking::evaluate_pairs() {

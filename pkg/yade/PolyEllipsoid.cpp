@@ -308,8 +308,7 @@ bool Ig2_PolyEllipsoid_PolyEllipsoid_ScGeom::go(
 	if (probe && cache.valid) {
 		// Certificate: any n with h_a(n) + h_b(-n) < 0 separates the pair; the last normal
 		// usually still does (two support evaluations instead of a Newton solve).
-		const Vec3& n   = cache.normal;
-		const Real  gap = a.core.support_value(ra.transpose_times(n)) + b.core.support_value(rb.transpose_times(-n)) - dot(n, ob - oa);
+		const Real gap = polyell::plane_gap(a.core, ra, b.core, rb, cache.normal, ob - oa);
 		if (gap < 0) {
 			g->separation       = -gap; // a lower bound of the distance
 			g->kernelIterations = 0;
