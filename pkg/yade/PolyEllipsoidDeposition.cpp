@@ -10,6 +10,7 @@
 #include <stdexcept>
 
 #include "PolyEllipsoid.hpp"
+#include "checkpoint.hpp"
 #include "yade/convert.hpp"
 
 namespace yade {
@@ -209,28 +210,16 @@ boost::python::dict PolyEllipsoidDeposition::contacts_py() const
 	return d;
 }
 
-void PolyEllipsoidDeposition::preSave(PolyEllipsoidDeposition&)
-{
-	if (dem) snapshot = polyell::yade_bridge::toBase64(dem->save_state());
-}
+void PolyEllipsoidDeposition::preSave(PolyEllipsoidDeposition&) { EngineCheckpoint::keep(dem, snapshot); }
 
 void PolyEllipsoidDeposition::postLoad(PolyEllipsoidDeposition&) { dem.reset(); }
 
 boost::python::object PolyEllipsoidDeposition::saveState_py()
 {
-	if (!dem) throw std::runtime_error("PolyEllipsoidDeposition.saveState: the deposit has not started (run a step first)");
-	return toPyBytes(dem->save_state());
+	return EngineCheckpoint::save(dem, "PolyEllipsoidDeposition.saveState: the deposit has not started (run a step first)");
 }
 
-void PolyEllipsoidDeposition::loadState_py(const boost::python::object& bytes)
-{
-	const std::string blob = fromPyBytes(bytes);
-	scene                  = Omega::instance().getScene().get();
-	reset();
-	snapshot = polyell::yade_bridge::toBase64(blob);
-	start(); // refuses a snapshot that does not fit, now
-	writeBack();
-}
+void PolyEllipsoidDeposition::loadState_py(const boost::python::object& bytes) { EngineCheckpoint::load(*this, bytes); }
 
 void PolyEllipsoidDeposition::reset()
 {

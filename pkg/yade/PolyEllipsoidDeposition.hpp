@@ -17,7 +17,10 @@
 
 namespace yade {
 
+struct EngineCheckpoint; // checkpoint.hpp: saveState / loadState
+
 class PolyEllipsoidDeposition : public GlobalEngine {
+	friend struct EngineCheckpoint;
 	std::shared_ptr<polyell::DemScene> dem; // built at the first step (from the bodies)
 	std::vector<Vector3r>              lastPos, lastVel;
 	std::vector<Quaternionr>           lastOri;

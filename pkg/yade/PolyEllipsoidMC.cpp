@@ -9,6 +9,7 @@
 #include <stdexcept>
 
 #include "PolyEllipsoid.hpp"
+#include "checkpoint.hpp"
 #include "yade/convert.hpp"
 
 namespace yade {
@@ -176,10 +177,7 @@ void PolyEllipsoidMC::action()
 	if (converged && stopWhenConverged) scene->stopAtIter = scene->iter + 1;
 }
 
-void PolyEllipsoidMC::preSave(PolyEllipsoidMC&)
-{
-	if (mc) snapshot = polyell::yade_bridge::toBase64(mc->save_state());
-}
+void PolyEllipsoidMC::preSave(PolyEllipsoidMC&) { EngineCheckpoint::keep(mc, snapshot); }
 
 void PolyEllipsoidMC::postLoad(PolyEllipsoidMC&)
 {
@@ -190,19 +188,10 @@ void PolyEllipsoidMC::postLoad(PolyEllipsoidMC&)
 
 boost::python::object PolyEllipsoidMC::saveState_py()
 {
-	if (!mc) throw std::runtime_error("PolyEllipsoidMC.saveState: the relaxation has not started (run a step first)");
-	return toPyBytes(mc->save_state());
+	return EngineCheckpoint::save(mc, "PolyEllipsoidMC.saveState: the relaxation has not started (run a step first)");
 }
 
-void PolyEllipsoidMC::loadState_py(const boost::python::object& bytes)
-{
-	const std::string blob = fromPyBytes(bytes);
-	scene                  = Omega::instance().getScene().get();
-	reset();
-	snapshot = polyell::yade_bridge::toBase64(blob);
-	start(); // refuses a snapshot that does not fit, now
-	writeBack();
-}
+void PolyEllipsoidMC::loadState_py(const boost::python::object& bytes) { EngineCheckpoint::load(*this, bytes); }
 
 void PolyEllipsoidMC::reset()
 {

@@ -17,7 +17,10 @@
 
 namespace yade {
 
+struct EngineCheckpoint; // checkpoint.hpp: saveState / loadState
+
 class PolyEllipsoidMC : public GlobalEngine {
+	friend struct EngineCheckpoint;
 	std::shared_ptr<polyell::MonteCarloPacking> mc; // built at the first step (from the bodies)
 	std::vector<Vector3r>                       lastPos; // the poses last written to the bodies
 	std::vector<Quaternionr>                    lastOri;
