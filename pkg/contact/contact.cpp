@@ -226,11 +226,12 @@ ContactResult contact(const PolyEllipsoid& a, const Vec3& pa, const Mat3& qa,
   return dispatch_a(a, pa, qa, PosedPolyEllipsoid(b, pb, qb), rb, cache, opt);
 }
 
-ContactResult wall_contact(const PolyEllipsoid& a, const Vec3& pa, const Quat& qa,
-                           const Vec3& plane_point, const Vec3& plane_normal) {
-  const Vec3 m = normalized(plane_normal);
-  const Vec3 down_local = qa.inverse_rotate(-m);
-  const Vec3 low = pa + qa.rotate(a.support(down_local));
+namespace {
+
+// A wall contact from A's lowest point against the wall (unit normal m out of the wall), its
+// support point along the shape-frame direction down_local = R^T (-m).
+ContactResult wall_result(const PolyEllipsoid& a, const Vec3& low, const Vec3& down_local,
+                          const Vec3& plane_point, const Vec3& m) {
   ContactResult r;
   r.depth = dot(plane_point - low, m);
   r.normal = -m;
@@ -240,6 +241,16 @@ ContactResult wall_contact(const PolyEllipsoid& a, const Vec3& pa, const Quat& q
   r.radius_b = std::numeric_limits<double>::infinity();
   r.status = r.depth > 0.0 ? ContactStatus::Overlapping : ContactStatus::Separated;
   return r;
+}
+
+}  // namespace
+
+ContactResult wall_contact(const PolyEllipsoid& a, const Vec3& pa, const Quat& qa,
+                           const Vec3& plane_point, const Vec3& plane_normal) {
+  const Vec3 m = normalized(plane_normal);
+  const Vec3 down_local = qa.inverse_rotate(-m);
+  const Vec3 low = pa + qa.rotate(a.support(down_local));
+  return wall_result(a, low, down_local, plane_point, m);
 }
 
 ContactResult contact_sphere(const PolyEllipsoid& a, const Vec3& pa, const Mat3& qa,
@@ -257,15 +268,7 @@ ContactResult wall_contact(const PolyEllipsoid& a, const Vec3& pa, const Mat3& r
                            const Vec3& plane_point, const Vec3& m) {
   const Vec3 down_local = ra.transpose_times(-m);
   const Vec3 low = pa + ra * a.support(down_local);
-  ContactResult r;
-  r.depth = dot(plane_point - low, m);
-  r.normal = -m;
-  r.point_a = low;
-  r.point_b = low + m * r.depth;
-  r.radius_a = a.curvature_for_normal(down_local).gaussian_radius();
-  r.radius_b = std::numeric_limits<double>::infinity();
-  r.status = r.depth > 0.0 ? ContactStatus::Overlapping : ContactStatus::Separated;
-  return r;
+  return wall_result(a, low, down_local, plane_point, m);
 }
 
 double signed_distance(const PolyEllipsoid& shape, const Vec3& p, const ContactOptions& opt) {
