@@ -29,8 +29,9 @@ double ContactStore::rebuild(const BodyStore& bodies, double margin, int threads
     boxes[i] = bodies.shape[i].aabb(bodies.origin[i], bodies.shape_orientation(std::size_t(i)));
   fresh_.reserve(pairs.size() + n);
   broad_phase.find_pairs(boxes.data(), n, 0.5 * margin, fresh_);
-  // Carry the state of persisting pairs (both lists are sorted by (i, j)).
-  carried_.assign(fresh_.size(), PairState{});
+  // Carry the state of persisting pairs (both lists are sorted by (i, j)); every entry is
+  // written once, carried or new (no fill first: the list is rebuilt every few steps).
+  carried_.resize(fresh_.size());
   std::size_t old = 0;
   double released = 0.0;
   for (std::size_t p = 0; p < fresh_.size(); ++p) {
@@ -43,6 +44,8 @@ double ContactStore::rebuild(const BodyStore& bodies, double margin, int threads
     }
     if (old < pairs.size() && pairs[old].i == fresh_[p].i && pairs[old].j == fresh_[p].j)
       carried_[p] = pair_state[old++];
+    else
+      carried_[p] = PairState{};
   }
   for (; old < pairs.size(); ++old)
     if (pair_state[old].active) released += pair_state[old].history.stored_energy();
