@@ -15,7 +15,7 @@
   of the same bodies given saveState()'s bytes (a checkpoint); a body moved between
   iterations is taken over;
 - every attribute the bridge maps defaults to McOptions' value; bad options are refused by name
-  (a RuntimeError from O.run).
+  (a RuntimeError from O.run); so is one body in a periodic cell, which cannot jam.
 """
 import os
 import sys
@@ -190,4 +190,18 @@ for attr, value, named in (("growth", "bogus", "bogus"), ("tolerance", -1.0, "to
         t.check(False, f"{attr} = {value!r} refused")
     except (RuntimeError, ValueError) as e:
         t.check(named in str(e), f"{attr} = {value!r} refused by name: {e}")
+
+# One body in a periodic cell cannot jam (it never meets its own image): the Fire finish
+# compresses the cell down to the body's diameter, then refuses by name.
+O = t.reset()
+O.periodic = True
+O.cell.setBox(3, 3, 3)
+O.bodies.append(pe.body([0.5] * 6, (1.5, 1.5, 1.5)))
+O.engines = [wrapper.PolyEllipsoidMC(stepsPerIteration=50)]
+try:
+    for _ in range(100):
+        O.step()
+    t.check(False, "one body in a periodic cell refused")
+except (RuntimeError, ValueError) as e:
+    t.check("cannot jam 1 particles" in str(e), f"one body in a periodic cell refused by name: {e}")
 t.finish()
