@@ -6,6 +6,12 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "base/parallel.hpp"
+
+#ifdef _OPENMP
+#include <omp.h>
+#endif
+
 namespace polyell {
 
 namespace {
@@ -181,32 +187,66 @@ void BroadPhase::find_pairs(const Aabb* boxes, std::size_t n, double margin,
                                            {6, 7}, {3, 4}, {3, 5}, {3, 6}, {5, 6}, {1, 6},
                                            {2, 5}};
   const Entry* cell = entries_.data();
-  std::size_t found = 0;
-  auto test_range = [&](std::uint32_t p, std::uint32_t q0, std::uint32_t q1) {
-    const Entry& ep = cell[p];
-    const double lx = ep.lo[0], ly = ep.lo[1], lz = ep.lo[2];
-    const double hx = ep.hi[0], hy = ep.hi[1], hz = ep.hi[2];
-    Tested* out_pairs = scratch_.data();
-    for (std::uint32_t q = q0; q < q1; ++q) {
-      const Entry& eq = cell[q];
-      const bool overlap = (lx <= eq.hi[0]) & (eq.lo[0] <= hx) & (ly <= eq.hi[1]) &
-                           (eq.lo[1] <= hy) & (lz <= eq.hi[2]) & (eq.lo[2] <= hz);
-      out_pairs[found] = {p, q};
-      found += overlap ? 1 : 0;
+  // One range of cells: every tested pair of entries is written to buf at found (grown as
+  // needed) and kept if the boxes overlap.
+  auto test_cells = [&](std::size_t c_lo, std::size_t c_hi, std::vector<Tested>& buf, std::size_t& found) {
+    auto test_range = [&](std::uint32_t p, std::uint32_t q0, std::uint32_t q1) {
+      const Entry& ep = cell[p];
+      const double lx = ep.lo[0], ly = ep.lo[1], lz = ep.lo[2];
+      const double hx = ep.hi[0], hy = ep.hi[1], hz = ep.hi[2];
+      Tested* out_pairs = buf.data();
+      for (std::uint32_t q = q0; q < q1; ++q) {
+        const Entry& eq = cell[q];
+        const bool overlap = (lx <= eq.hi[0]) & (eq.lo[0] <= hx) & (ly <= eq.hi[1]) &
+                             (eq.lo[1] <= hy) & (lz <= eq.hi[2]) & (eq.lo[2] <= hz);
+        out_pairs[found] = {p, q};
+        found += overlap ? 1 : 0;
+      }
+    };
+    for (std::size_t c = c_lo; c < c_hi; ++c) {
+      const std::uint32_t* g = cell_start_.data() + 8 * c;  // group f: [g[f], g[f + 1])
+      const std::uint32_t count = g[8] - g[0];
+      if (count < 2) continue;
+      // At most count (count - 1) / 2 tests, each writing one slot.
+      const std::size_t bound = found + std::size_t(count) * (count - 1) / 2;
+      if (buf.size() < bound) buf.resize(std::max(bound, 2 * buf.size()));
+      for (std::uint32_t p = g[7]; p < g[8]; ++p) test_range(p, p + 1, g[8]);
+      for (const auto& m : kMeets) {
+        if (g[m[0]] == g[m[0] + 1] || g[m[1]] == g[m[1] + 1]) continue;
+        for (std::uint32_t p = g[m[0]]; p < g[m[0] + 1]; ++p) test_range(p, g[m[1]], g[m[1] + 1]);
+      }
     }
   };
+  const int threads = threads_ > 1 && worth_parallel(static_cast<long>(n)) ? threads_ : 1;
   if (scratch_.size() < 4 * n) scratch_.resize(4 * n);
-  for (std::size_t c = 0; c < ncell; ++c) {
-    const std::uint32_t* g = cell_start_.data() + 8 * c;  // group f: [g[f], g[f + 1])
-    const std::uint32_t count = g[8] - g[0];
-    if (count < 2) continue;
-    // At most count (count - 1) / 2 tests, each writing one slot.
-    const std::size_t bound = found + std::size_t(count) * (count - 1) / 2;
-    if (scratch_.size() < bound) scratch_.resize(std::max(bound, 2 * scratch_.size()));
-    for (std::uint32_t p = g[7]; p < g[8]; ++p) test_range(p, p + 1, g[8]);
-    for (const auto& m : kMeets) {
-      if (g[m[0]] == g[m[0] + 1] || g[m[1]] == g[m[1] + 1]) continue;
-      for (std::uint32_t p = g[m[0]]; p < g[m[0] + 1]; ++p) test_range(p, g[m[1]], g[m[1] + 1]);
+  std::size_t found = 0;
+  int team = 1;
+  if (threads == 1) {
+    test_cells(0, ncell, scratch_, found);
+  } else {
+    // Contiguous ranges of cells, closed up in cell order: the serial order of the pairs.
+    if (team_scratch_.size() < static_cast<std::size_t>(threads)) team_scratch_.resize(threads);
+    team_found_.assign(threads, 0);
+#pragma omp parallel num_threads(threads)
+    {
+#ifdef _OPENMP
+      const int t = omp_get_thread_num(), nt = omp_get_num_threads();
+#else
+      const int t = 0, nt = 1;
+#endif
+      std::vector<Tested>& buf = team_scratch_[t];
+      if (buf.size() < 4 * n / nt + 64) buf.resize(4 * n / nt + 64);
+      std::size_t mine = 0;  // a local count: team_found_'s slots share a cache line
+      test_cells(ncell * t / nt, ncell * (t + 1) / nt, buf, mine);
+      team_found_[t] = mine;
+      if (t == 0) team = nt;
+    }
+    for (int t = 0; t < team; ++t) found += team_found_[t];
+    if (scratch_.size() < found) scratch_.resize(found);
+    std::size_t at = 0;
+    for (int t = 0; t < team; ++t) {
+      std::copy(team_scratch_[t].begin(), team_scratch_[t].begin() + team_found_[t], scratch_.begin() + at);
+      at += team_found_[t];
     }
   }
   // The kept pairs as (i < j, image of j relative to i): in a cell's frame body b is displaced
@@ -225,24 +265,70 @@ void BroadPhase::find_pairs(const Aabb* boxes, std::size_t n, double margin,
   };
   // Order by (i, j) in O(pairs + n): two stable counting sorts, by j, then by i (ties, the
   // images of one pair, stay in the order they were found).
-  count_.assign(n + 1, 0);
-  for (std::size_t p = 0; p < found; ++p) {
-    const Tested& t = scratch_[p];
-    ++count_[std::max(cell[t.p].body, cell[t.q].body) + 1];
-  }
-  for (std::size_t b = 0; b < n; ++b) count_[b + 1] += count_[b];
   by_j_.resize(found);
-  cursor_.assign(count_.begin(), count_.end() - 1);
-  for (std::size_t p = 0; p < found; ++p) {
-    const CandidatePair c = candidate(scratch_[p]);
-    by_j_[cursor_[c.j]++] = c;
-  }
-  count_.assign(n + 1, 0);
-  for (const CandidatePair& c : by_j_) ++count_[c.i + 1];
-  for (std::size_t b = 0; b < n; ++b) count_[b + 1] += count_[b];
   out.resize(found);
-  cursor_.assign(count_.begin(), count_.end() - 1);
-  for (const CandidatePair& c : by_j_) out[cursor_[c.i]++] = c;
+  if (threads == 1 || found < static_cast<std::size_t>(kParallelMinItems)) {
+    count_.assign(n + 1, 0);
+    for (std::size_t p = 0; p < found; ++p) {
+      const Tested& t = scratch_[p];
+      ++count_[std::max(cell[t.p].body, cell[t.q].body) + 1];
+    }
+    for (std::size_t b = 0; b < n; ++b) count_[b + 1] += count_[b];
+    cursor_.assign(count_.begin(), count_.end() - 1);
+    for (std::size_t p = 0; p < found; ++p) {
+      const CandidatePair c = candidate(scratch_[p]);
+      by_j_[cursor_[c.j]++] = c;
+    }
+    count_.assign(n + 1, 0);
+    for (const CandidatePair& c : by_j_) ++count_[c.i + 1];
+    for (std::size_t b = 0; b < n; ++b) count_[b + 1] += count_[b];
+    cursor_.assign(count_.begin(), count_.end() - 1);
+    for (const CandidatePair& c : by_j_) out[cursor_[c.i]++] = c;
+    return;
+  }
+  // The same sorts in parallel: thread t counts its contiguous range of the input per body,
+  // the offsets run over (body, thread) in that order, and t scatters its range from its own
+  // offsets: each body's items keep the input order, as in the serial sort.
+  team_count_.resize(static_cast<std::size_t>(threads) * n);
+#pragma omp parallel num_threads(threads)
+  {
+#ifdef _OPENMP
+    const int t = omp_get_thread_num(), nt = omp_get_num_threads();
+#else
+    const int t = 0, nt = 1;
+#endif
+    const std::size_t lo = found * t / nt, hi = found * (t + 1) / nt;
+    std::uint32_t* mine = team_count_.data() + static_cast<std::size_t>(t) * n;
+    auto offsets = [&] {  // (body, thread) order; one thread, the others wait
+#pragma omp barrier
+#pragma omp single
+      {
+        std::uint32_t at = 0;
+        for (std::size_t b = 0; b < n; ++b)
+          for (int u = 0; u < nt; ++u) {
+            std::uint32_t& c = team_count_[static_cast<std::size_t>(u) * n + b];
+            const std::uint32_t k = c;
+            c = at;
+            at += k;
+          }
+      }
+    };
+    std::fill(mine, mine + n, 0u);
+    for (std::size_t p = lo; p < hi; ++p) {
+      const Tested& e = scratch_[p];
+      ++mine[std::max(cell[e.p].body, cell[e.q].body)];
+    }
+    offsets();
+    for (std::size_t p = lo; p < hi; ++p) {
+      const CandidatePair c = candidate(scratch_[p]);
+      by_j_[mine[c.j]++] = c;
+    }
+#pragma omp barrier
+    std::fill(mine, mine + n, 0u);
+    for (std::size_t p = lo; p < hi; ++p) ++mine[by_j_[p].i];
+    offsets();
+    for (std::size_t p = lo; p < hi; ++p) out[mine[by_j_[p].i]++] = by_j_[p];
+  }
 }
 
 }  // namespace polyell

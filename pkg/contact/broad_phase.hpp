@@ -40,6 +40,10 @@ class BroadPhase {
   /// Cell edge length; 0 (the default) picks 1.2 x the median box extent, enlarged if the grid
   /// would exceed 8 cells per box.
   void set_cell_size(double cell_size) { fixed_cell_ = cell_size; }
+  /// OpenMP threads of find_pairs (1, the default: serial; from 2048 boxes on). The cell tests
+  /// run over contiguous ranges of cells and the two sorts as per-thread counting sorts over
+  /// contiguous ranges of pairs: the output is the serial one, bitwise, whatever the team.
+  void set_threads(int threads) { threads_ = threads < 1 ? 1 : threads; }
 
   /// All pairs (i < j) whose boxes, each inflated by `margin` on every side, overlap.
   /// Output is sorted by (i, j) (ties, i.e. several periodic images, in a fixed order) and
@@ -53,6 +57,7 @@ class BroadPhase {
   bool periodic_ = false;
   Vec3 lo_, size_;
   double fixed_cell_ = 0.0, cell_ = 0.0;
+  int threads_ = 1;
   // One (cell, body) entry: the body's inflated box as seen in this cell, i.e. translated by
   // -image periods (so a pair's test in a cell is a plain box test), the body and the image.
   // Entries are sorted by (cell, first), where bit k of first says the box's lower corner lies
@@ -72,6 +77,9 @@ class BroadPhase {
   std::vector<std::uint32_t> cell_start_, cursor_, count_;  // cell_start_: per (cell, first)
   std::vector<Tested> scratch_;
   std::vector<CandidatePair> by_j_;  // the found pairs ordered by j (first of the two sorts)
+  std::vector<std::vector<Tested>> team_scratch_;  // per thread of the cell tests (team > 1)
+  std::vector<std::size_t> team_found_;
+  std::vector<std::uint32_t> team_count_;  // per thread x body: the parallel counting sorts
   std::vector<Span> spans_;
   std::vector<Entry> entries_;
   std::vector<double> extents_;

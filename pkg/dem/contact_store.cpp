@@ -28,6 +28,7 @@ double ContactStore::rebuild(const BodyStore& bodies, double margin, int threads
   for (long i = 0; i < ln; ++i)
     boxes[i] = bodies.shape[i].aabb(bodies.origin[i], bodies.shape_orientation(std::size_t(i)));
   fresh_.reserve(pairs.size() + n);
+  broad_phase.set_threads(threads);
   broad_phase.find_pairs(boxes.data(), n, 0.5 * margin, fresh_);
   // Carry the state of persisting pairs (both lists are sorted by (i, j)); every entry is
   // written once, carried or new (no fill first: the list is rebuilt every few steps).

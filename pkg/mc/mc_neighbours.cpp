@@ -103,6 +103,7 @@ void MonteCarloPacking::find_candidates(double margin, std::vector<CandidatePair
     } else {
       broad_phase_.set_open();
     }
+    broad_phase_.set_threads(thread_count());
     broad_phase_.find_pairs(aabb_.data(), n, margin, out);
     return;
   }
@@ -182,25 +183,51 @@ void MonteCarloPacking::merge_pairs(double margin) {
   rebuild_ = false;
   ++rebuilds_;
   // Both lists are sorted by (i, j, shift): the new pairs carry the warm-start caches of the
-  // surviving ones (matched on the old pairs' packed keys).
-  next_pairs_.resize(candidates_.size());
-  std::size_t o = 0;
-  const std::size_t old = pairs_.size();
-  for (std::size_t k = 0; k < candidates_.size(); ++k) {
-    const CandidatePair& c = candidates_[k];
-    const std::uint64_t bodies = body_key(c.i, c.j);
-    const std::uint8_t code = image_code(c.shift);
-    while (o < old) {
-      const std::uint64_t ob = body_key(keys_[o].i, keys_[o].j);
-      if (ob > bodies || (ob == bodies && images_[o] >= code)) break;
-      ++o;
+  // surviving ones (matched on the old pairs' packed keys). Each thread merges a contiguous
+  // range of the new list from the old pair its first one would meet (a binary search).
+  const std::size_t m = candidates_.size(), old = pairs_.size();
+  next_pairs_.resize(m);
+  const auto before = [&](std::size_t o, std::uint64_t bodies, std::uint8_t code) {
+    const std::uint64_t ob = body_key(keys_[o].i, keys_[o].j);
+    return ob < bodies || (ob == bodies && images_[o] < code);
+  };
+  const int threads = worth_parallel(static_cast<long>(m)) ? thread_count() : 1;
+#pragma omp parallel num_threads(threads) if (threads > 1)
+  {
+#ifdef _OPENMP
+    const int t = omp_get_thread_num(), nt = omp_get_num_threads();
+#else
+    const int t = 0, nt = 1;
+#endif
+    const std::size_t k_lo = m * t / nt, k_hi = m * (t + 1) / nt;
+    std::size_t o = 0;
+    if (k_lo < k_hi && t > 0) {
+      const CandidatePair& c = candidates_[k_lo];
+      const std::uint64_t bodies = body_key(c.i, c.j);
+      const std::uint8_t code = image_code(c.shift);
+      std::size_t lo = 0, hi = old;  // the first old pair not before c
+      while (lo < hi) {
+        const std::size_t mid = lo + (hi - lo) / 2;
+        if (before(mid, bodies, code)) {
+          lo = mid + 1;
+        } else {
+          hi = mid;
+        }
+      }
+      o = lo;
     }
-    const bool kept = o < old && body_key(keys_[o].i, keys_[o].j) == bodies && images_[o] == code;
-    Pair& p = next_pairs_[k];
-    p.i = c.i;
-    p.j = c.j;
-    std::copy(c.shift, c.shift + 3, p.shift);
-    p.cache = kept ? pairs_[o].cache : ContactCache{};
+    for (std::size_t k = k_lo; k < k_hi; ++k) {
+      const CandidatePair& c = candidates_[k];
+      const std::uint64_t bodies = body_key(c.i, c.j);
+      const std::uint8_t code = image_code(c.shift);
+      while (o < old && before(o, bodies, code)) ++o;
+      const bool kept = o < old && body_key(keys_[o].i, keys_[o].j) == bodies && images_[o] == code;
+      Pair& p = next_pairs_[k];
+      p.i = c.i;
+      p.j = c.j;
+      std::copy(c.shift, c.shift + 3, p.shift);
+      p.cache = kept ? pairs_[o].cache : ContactCache{};
+    }
   }
   pairs_.swap(next_pairs_);
   index_pairs();
@@ -209,7 +236,9 @@ void MonteCarloPacking::merge_pairs(double margin) {
 void MonteCarloPacking::index_pairs() {
   keys_.resize(pairs_.size());
   images_.resize(pairs_.size());
-  for (std::size_t k = 0; k < pairs_.size(); ++k) {
+  const long m = static_cast<long>(pairs_.size());
+#pragma omp parallel for schedule(static) num_threads(thread_count()) if (worth_parallel(m))
+  for (long k = 0; k < m; ++k) {
     const Pair& p = pairs_[k];
     assert(std::abs(p.shift[0]) <= 1 && std::abs(p.shift[1]) <= 1 && std::abs(p.shift[2]) <= 1);
     keys_[k] = {p.i, p.j};

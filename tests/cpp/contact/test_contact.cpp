@@ -387,6 +387,40 @@ TEST(BroadPhase, RandomScenesMatchBruteForceOpenAndPeriodic) {
   }
 }
 
+TEST(BroadPhase, TwoThreadsGiveTheSerialListBitwise) {
+  // From 2048 boxes the cell tests and the sorts run in parallel: the same pairs, images and
+  // order as on one thread (open and periodic, several cell sizes, with and without margin).
+  test::Rng rng(31);
+  for (int scene = 0; scene < 6; ++scene) {
+    const bool periodic = scene % 2 == 1;
+    const Vec3 size{30.0, 26.0, 34.0};
+    std::vector<Aabb> boxes;
+    for (int b = 0; b < 6000; ++b) {
+      const double r = std::exp(std::log(12.5) * rng.uniform()) * 0.2;
+      const Vec3 c{rng.uniform(0, size.x), rng.uniform(0, size.y), rng.uniform(0, size.z)};
+      const Vec3 h{r * rng.uniform(0.1, 1.0), r, r * rng.uniform(0.1, 1.0)};
+      boxes.push_back({c - h, c + h});
+    }
+    std::vector<CandidatePair> serial, parallel;
+    for (int threads : {1, 2}) {
+      BroadPhase bp;
+      bp.set_threads(threads);
+      if (periodic) bp.set_periodic({0, 0, 0}, size);
+      bp.set_cell_size(scene < 2 ? 0.0 : scene < 4 ? 0.5 : 3.0);
+      bp.find_pairs(boxes.data(), boxes.size(), scene % 3 == 0 ? 0.0 : 0.05,
+                    threads == 1 ? serial : parallel);
+    }
+    ASSERT_GT(serial.size(), 5000u) << "scene " << scene;
+    ASSERT_EQ(serial.size(), parallel.size()) << "scene " << scene;
+    for (std::size_t k = 0; k < serial.size(); ++k) {
+      const CandidatePair &a = serial[k], &b = parallel[k];
+      ASSERT_TRUE(a.i == b.i && a.j == b.j && a.shift[0] == b.shift[0] && a.shift[1] == b.shift[1] &&
+                  a.shift[2] == b.shift[2])
+          << "scene " << scene << ", pair " << k;
+    }
+  }
+}
+
 TEST(BroadPhase, RejectsPeriodicBoxSmallerThanTwiceABody) {
   BroadPhase bp;
   bp.set_periodic({0, 0, 0}, {2, 2, 2});
