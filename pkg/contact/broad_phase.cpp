@@ -187,9 +187,10 @@ void BroadPhase::find_pairs(const Aabb* boxes, std::size_t n, double margin,
                                            {6, 7}, {3, 4}, {3, 5}, {3, 6}, {5, 6}, {1, 6},
                                            {2, 5}};
   const Entry* cell = entries_.data();
-  // One range of cells: every tested pair of entries is written to buf at found (grown as
-  // needed) and kept if the boxes overlap.
-  auto test_cells = [&](std::size_t c_lo, std::size_t c_hi, std::vector<Tested>& buf, std::size_t& found) {
+  // One range of cells: every tested pair of entries is written to buf (grown as needed) and
+  // kept if the boxes overlap; returns how many were kept.
+  auto test_cells = [&](std::size_t c_lo, std::size_t c_hi, std::vector<Tested>& buf) {
+    std::size_t found = 0;
     auto test_range = [&](std::uint32_t p, std::uint32_t q0, std::uint32_t q1) {
       const Entry& ep = cell[p];
       const double lx = ep.lo[0], ly = ep.lo[1], lz = ep.lo[2];
@@ -216,13 +217,14 @@ void BroadPhase::find_pairs(const Aabb* boxes, std::size_t n, double margin,
         for (std::uint32_t p = g[m[0]]; p < g[m[0] + 1]; ++p) test_range(p, g[m[1]], g[m[1] + 1]);
       }
     }
+    return found;
   };
   const int threads = threads_ > 1 && worth_parallel(static_cast<long>(n)) ? threads_ : 1;
   if (scratch_.size() < 4 * n) scratch_.resize(4 * n);
   std::size_t found = 0;
   int team = 1;
   if (threads == 1) {
-    test_cells(0, ncell, scratch_, found);
+    found = test_cells(0, ncell, scratch_);
   } else {
     // Contiguous ranges of cells, closed up in cell order: the serial order of the pairs.
     if (team_scratch_.size() < static_cast<std::size_t>(threads)) team_scratch_.resize(threads);
@@ -236,9 +238,8 @@ void BroadPhase::find_pairs(const Aabb* boxes, std::size_t n, double margin,
 #endif
       std::vector<Tested>& buf = team_scratch_[t];
       if (buf.size() < 4 * n / nt + 64) buf.resize(4 * n / nt + 64);
-      std::size_t mine = 0;  // a local count: team_found_'s slots share a cache line
-      test_cells(ncell * t / nt, ncell * (t + 1) / nt, buf, mine);
-      team_found_[t] = mine;
+      // Counted locally (team_found_'s slots share a cache line), stored once.
+      team_found_[t] = test_cells(ncell * t / nt, ncell * (t + 1) / nt, buf);
       if (t == 0) team = nt;
     }
     for (int t = 0; t < team; ++t) found += team_found_[t];
