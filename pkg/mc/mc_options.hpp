@@ -24,13 +24,13 @@
 //                  mass-preconditioned gradient is the Sum move, inside the jamming protocol
 //                  of O'Hern et al. (PRE 68 (2003) 011306): at each minimum (rms net move <
 //                  force_tolerance x eps x mean R over the particles that touch) the box
-//                  expands if eps > tolerance and
-//                  shrinks if the overlaps have vanished (eps < tolerance / 10), by bisection
-//                  on the scale; converged at a minimum with tolerance / 10 <= eps <=
-//                  tolerance: a jammed packing, a rigid contact network just above jamming
-//                  (mc_fire.cpp). It takes over at any eps below finish_overlap, 0 included:
-//                  an overlap-free or already relaxed start is compressed until it jams (a
-//                  periodic box too small for that is refused by name). It moves every particle by FIRE's dynamics, whatever
+//                  expands if eps > tolerance and shrinks if the overlaps have vanished (eps <
+//                  tolerance / 10), by bisection on the scale; converged at a minimum with
+//                  tolerance / 10 <= eps <= tolerance: a jammed packing, a rigid contact
+//                  network just above jamming (mc_fire.cpp). It takes over at any eps below
+//                  finish_overlap, 0 included: an overlap-free or already relaxed start is
+//                  compressed until it jams (a periodic box too small for that is refused by
+//                  name). It moves every particle by FIRE's dynamics, whatever
 //                  `combine`, `update` and `relaxation` are (the descent's); its rotation per
 //                  step is capped at max_rotation; with weight AsWritten its moves are not an
 //                  energy's gradient (FIRE then still settles them, unproven). LeastSquares: the
