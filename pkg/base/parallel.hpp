@@ -26,6 +26,21 @@ namespace polyell {
 constexpr long kParallelMinItems = 2048;
 inline bool worth_parallel(long items) { return items >= kParallelMinItems; }
 
+/// Inside a parallel region: this thread's number and the team's size (0 and 1 without
+/// OpenMP), and the thread's share [lo, hi) of m items in contiguous ranges in thread order.
+struct TeamMember {
+  int thread = 0, size = 1;
+  std::size_t lo(std::size_t m) const { return m * thread / size; }
+  std::size_t hi(std::size_t m) const { return m * (thread + 1) / size; }
+};
+inline TeamMember team_member() {
+#ifdef _OPENMP
+  return {omp_get_thread_num(), omp_get_num_threads()};
+#else
+  return {};
+#endif
+}
+
 inline int default_thread_count() {
 #ifdef _OPENMP
   return omp_get_max_threads();

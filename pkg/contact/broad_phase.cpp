@@ -8,10 +8,6 @@
 
 #include "base/parallel.hpp"
 
-#ifdef _OPENMP
-#include <omp.h>
-#endif
-
 namespace polyell {
 
 namespace {
@@ -231,15 +227,12 @@ void BroadPhase::find_pairs(const Aabb* boxes, std::size_t n, double margin,
     team_found_.assign(threads, 0);
 #pragma omp parallel num_threads(threads)
     {
-#ifdef _OPENMP
-      const int t = omp_get_thread_num(), nt = omp_get_num_threads();
-#else
-      const int t = 0, nt = 1;
-#endif
+      const TeamMember me = team_member();
+      const int t = me.thread, nt = me.size;
       std::vector<Tested>& buf = team_scratch_[t];
       if (buf.size() < 4 * n / nt + 64) buf.resize(4 * n / nt + 64);
       // Counted locally (team_found_'s slots share a cache line), stored once.
-      team_found_[t] = test_cells(ncell * t / nt, ncell * (t + 1) / nt, buf);
+      team_found_[t] = test_cells(me.lo(ncell), me.hi(ncell), buf);
       if (t == 0) team = nt;
     }
     for (int t = 0; t < team; ++t) found += team_found_[t];
@@ -293,12 +286,9 @@ void BroadPhase::find_pairs(const Aabb* boxes, std::size_t n, double margin,
   team_count_.resize(static_cast<std::size_t>(threads) * n);
 #pragma omp parallel num_threads(threads)
   {
-#ifdef _OPENMP
-    const int t = omp_get_thread_num(), nt = omp_get_num_threads();
-#else
-    const int t = 0, nt = 1;
-#endif
-    const std::size_t lo = found * t / nt, hi = found * (t + 1) / nt;
+    const TeamMember me = team_member();
+    const int t = me.thread, nt = me.size;
+    const std::size_t lo = me.lo(found), hi = me.hi(found);
     std::uint32_t* mine = team_count_.data() + static_cast<std::size_t>(t) * n;
     auto offsets = [&] {  // (body, thread) order; one thread, the others wait
 #pragma omp barrier

@@ -10,10 +10,6 @@
 #include "base/parallel.hpp"
 #include "mc/mc_packing.hpp"
 
-#ifdef _OPENMP
-#include <omp.h>
-#endif
-
 namespace polyell {
 
 namespace {
@@ -194,14 +190,10 @@ void MonteCarloPacking::merge_pairs(double margin) {
   const int threads = worth_parallel(static_cast<long>(m)) ? thread_count() : 1;
 #pragma omp parallel num_threads(threads) if (threads > 1)
   {
-#ifdef _OPENMP
-    const int t = omp_get_thread_num(), nt = omp_get_num_threads();
-#else
-    const int t = 0, nt = 1;
-#endif
-    const std::size_t k_lo = m * t / nt, k_hi = m * (t + 1) / nt;
+    const TeamMember me = team_member();
+    const std::size_t k_lo = me.lo(m), k_hi = me.hi(m);
     std::size_t o = 0;
-    if (k_lo < k_hi && t > 0) {
+    if (k_lo < k_hi && me.thread > 0) {
       const CandidatePair& c = candidates_[k_lo];
       const std::uint64_t bodies = body_key(c.i, c.j);
       const std::uint8_t code = image_code(c.shift);
@@ -274,12 +266,9 @@ void MonteCarloPacking::find_near_pairs() {
   int team = 1;
 #pragma omp parallel num_threads(threads) if (threads > 1)
   {
-#ifdef _OPENMP
-    const int t = omp_get_thread_num(), nt = omp_get_num_threads();
-#else
-    const int t = 0, nt = 1;
-#endif
-    const std::size_t lo = m * t / nt, hi = m * (t + 1) / nt;
+    const TeamMember me = team_member();
+    const int t = me.thread, nt = me.size;
+    const std::size_t lo = me.lo(m), hi = me.hi(m);
     std::size_t c = lo;
     if (balls) {
       for (std::size_t k = lo; k < hi; ++k) {
