@@ -258,33 +258,15 @@ void BroadPhase::find_pairs(const Aabb* boxes, std::size_t n, double margin,
     return pair;
   };
   // Order by (i, j) in O(pairs + n): two stable counting sorts, by j, then by i (ties, the
-  // images of one pair, stay in the order they were found).
+  // images of one pair, stay in the order they were found). Each thread counts its contiguous
+  // range of the input per body, the offsets run over (body, thread) in that order, and each
+  // thread scatters its range from its own offsets: every body's items keep the input order
+  // whatever the team (on one thread, the plain serial sort).
   by_j_.resize(found);
   out.resize(found);
-  if (threads == 1 || found < static_cast<std::size_t>(kParallelMinItems)) {
-    count_.assign(n + 1, 0);
-    for (std::size_t p = 0; p < found; ++p) {
-      const Tested& t = scratch_[p];
-      ++count_[std::max(cell[t.p].body, cell[t.q].body) + 1];
-    }
-    for (std::size_t b = 0; b < n; ++b) count_[b + 1] += count_[b];
-    cursor_.assign(count_.begin(), count_.end() - 1);
-    for (std::size_t p = 0; p < found; ++p) {
-      const CandidatePair c = candidate(scratch_[p]);
-      by_j_[cursor_[c.j]++] = c;
-    }
-    count_.assign(n + 1, 0);
-    for (const CandidatePair& c : by_j_) ++count_[c.i + 1];
-    for (std::size_t b = 0; b < n; ++b) count_[b + 1] += count_[b];
-    cursor_.assign(count_.begin(), count_.end() - 1);
-    for (const CandidatePair& c : by_j_) out[cursor_[c.i]++] = c;
-    return;
-  }
-  // The same sorts in parallel: thread t counts its contiguous range of the input per body,
-  // the offsets run over (body, thread) in that order, and t scatters its range from its own
-  // offsets: each body's items keep the input order, as in the serial sort.
-  team_count_.resize(static_cast<std::size_t>(threads) * n);
-#pragma omp parallel num_threads(threads)
+  const int sort_threads = found < static_cast<std::size_t>(kParallelMinItems) ? 1 : threads;
+  team_count_.resize(static_cast<std::size_t>(sort_threads) * n);
+#pragma omp parallel num_threads(sort_threads) if (sort_threads > 1)
   {
     const TeamMember me = team_member();
     const int t = me.thread, nt = me.size;

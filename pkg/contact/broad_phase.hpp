@@ -74,12 +74,12 @@ class BroadPhase {
     long c0[3], c1[3];
   };
   // Reused buffers.
-  std::vector<std::uint32_t> cell_start_, cursor_, count_;  // cell_start_: per (cell, first)
+  std::vector<std::uint32_t> cell_start_, cursor_;  // cell_start_: per (cell, first)
   std::vector<Tested> scratch_;
   std::vector<CandidatePair> by_j_;  // the found pairs ordered by j (first of the two sorts)
   std::vector<std::vector<Tested>> team_scratch_;  // per thread of the cell tests (team > 1)
   std::vector<std::size_t> team_found_;
-  std::vector<std::uint32_t> team_count_;  // per thread x body: the parallel counting sorts
+  std::vector<std::uint32_t> team_count_;  // per thread x body: the counting sorts' offsets
   std::vector<Span> spans_;
   std::vector<Entry> entries_;
   std::vector<double> extents_;
