@@ -20,7 +20,7 @@ void ContactStore::init(std::size_t n, std::size_t nw) {
   need_rebuild = true;
 }
 
-double ContactStore::rebuild(const BodyStore& bodies, double margin, int threads) {
+double ContactStore::rebuild(const BodyStore& bodies, double margin) {
   const std::size_t n = bodies.size();
   boxes.resize(n);
   const long ln = static_cast<long>(n);
@@ -72,6 +72,23 @@ void ContactStore::index(const BodyStore& b) {
   for (std::size_t p = 0; p < pairs.size(); ++p) {
     body_entries[fill_[pairs[p].i]++] = std::uint32_t(2 * p);
     body_entries[fill_[pairs[p].j]++] = std::uint32_t(2 * p + 1);
+  }
+  // The thread that runs a body's first pair adds the forces of its pairs in its run; the
+  // body loop gathers those of later runs (contact_store.hpp).
+  owner_end.resize(n);
+  gather_from.resize(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    const std::uint32_t s = body_start[i], e = body_start[i + 1];
+    std::uint32_t end = 0, g = e;
+    if (s < e) {
+      const std::size_t first = body_entries[s] >> 1;
+      int t = 0;
+      while (pass_end(t) <= first) ++t;
+      end = std::uint32_t(pass_end(t));
+      for (g = s; g < e && (body_entries[g] >> 1) < end;) ++g;
+    }
+    owner_end[i] = end;
+    gather_from[i] = g;
   }
   pair_mass.resize(pairs.size());
   pair_radius.resize(pairs.size());

@@ -5,6 +5,7 @@
 // and the per-pair constants. Indices are the bodies' storage indices (body_store.hpp).
 #pragma once
 
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <vector>
@@ -49,6 +50,15 @@ struct ContactStore {
   std::vector<PairState> pair_state;
   std::vector<Output> pair_out;
   std::vector<std::uint32_t> body_start, body_entries;  // CSR: 2 * pair + (body is B)
+  // The contact pass's split of the pairs by thread: `threads` contiguous runs of whole chunks
+  // of kPassChunk pairs, in thread order (pass_end(t): the end of thread t's run). A body's
+  // forces are added in pair order: the thread that runs its first pair adds the forces of
+  // its pairs below owner_end[i] as it computes them; the body loop adds the rest,
+  // body_entries[gather_from[i] .. body_start[i + 1]), after the pair loop (on one thread:
+  // everything by the pair loop, nothing gathered). The serial sum, on any number of threads.
+  static constexpr std::size_t kPassChunk = 256;
+  int threads = 1;
+  std::vector<std::uint32_t> owner_end, gather_from;
   std::vector<PairState> wall_state;                    // n x walls
   std::vector<Output> wall_out;
   // Wall clearance certificate (n x walls): while travel[i] < wall_clear[i * nw + w] the body
@@ -65,10 +75,16 @@ struct ContactStore {
   /// The candidates of the bodies' boxes (at origin and orientation, inflated by half the
   /// margin), carrying the state of the pairs that persist; then the body index and the pair
   /// constants. Returns the spring energy of the active contacts that left the list (lost).
-  double rebuild(const BodyStore& bodies, double margin, int threads);
-  /// Each body's pairs (body_start, body_entries) and the pair constants, for the current pairs
-  /// (after rebuild() or a restored list).
+  /// The pass's thread count is `threads` (set before).
+  double rebuild(const BodyStore& bodies, double margin);
+  /// Each body's pairs (body_start, body_entries), their split by thread (owner_end,
+  /// gather_from) and the pair constants, for the current pairs (after rebuild() or a restored
+  /// list).
   void index(const BodyStore& bodies);
+  std::size_t pass_chunks() const { return (pairs.size() + kPassChunk - 1) / kPassChunk; }
+  /// The first chunk of thread t's run (t = threads: the end).
+  std::size_t run_chunk(int t) const { return pass_chunks() * std::size_t(t) / std::size_t(threads); }
+  std::size_t pass_end(int t) const { return std::min(pairs.size(), kPassChunk * run_chunk(t + 1)); }
 
  private:
   // Scratch of rebuild(), kept between rebuilds.

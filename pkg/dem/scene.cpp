@@ -86,6 +86,7 @@ DemScene::DemScene(std::vector<PolyEllipsoid> shapes, const std::vector<Vec3>& c
   check_count(orientations.size(), n, "orientations");
   validate(options_);
   threads_ = options_.threads > 0 ? options_.threads : default_thread_count();
+  contacts_.threads = threads_;
   contact_options_.tolerance = 1e-9;  // normal to ~1e-9 rad: depth error ~1e-18 L
 
   // Poses are validated in the user's order (the first bad one is named), then the bodies are
@@ -402,7 +403,7 @@ void DemScene::integrate() {
 
 void DemScene::rebuild() {
   // Springs of contacts that left the list lose their energy (booked as friction).
-  dissipated_.dissipated_friction += contacts_.rebuild(bodies_, margin_, threads_);
+  dissipated_.dissipated_friction += contacts_.rebuild(bodies_, margin_);
   std::fill(bodies_.sweep.begin(), bodies_.sweep.end(), 0.0);
   ++stats_.rebuilds;
   stats_.candidate_pairs = contacts_.pairs.size();

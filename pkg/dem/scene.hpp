@@ -283,11 +283,13 @@ class DemScene {
     }
   };
   /// Items per chunk of the contact pass: the unit of its parallel loops and of its sums.
-  static constexpr std::size_t kPassChunk = 256;
-  void pair_chunk(std::size_t c, double dt_advance, bool scatter, Tally& t);
-  /// scatter (one thread): the pair loop has added the pairs' forces into the bodies'
-  /// resultant and torque. Returns the lowest runaway body of the chunk, or size().
-  long body_chunk(std::size_t c, double dt_advance, bool scatter, Tally& t);
+  static constexpr std::size_t kPassChunk = ContactStore::kPassChunk;
+  /// The pairs of chunk c: each active pair's force is added to the bodies its thread owns
+  /// (ContactStore::owner_end).
+  void pair_chunk(std::size_t c, double dt_advance, Tally& t);
+  /// The bodies of chunk c: the pairs' forces the pair loop left (ContactStore::gather_from),
+  /// the walls, damping. Returns the lowest runaway body of the chunk, or size().
+  long body_chunk(std::size_t c, double dt_advance, Tally& t);
   bool finish_body(std::size_t i, Vec3 force, Vec3 torque, double dt_advance);
   void release(PairState& state, ContactOutput& out, double dt_advance) const;
   /// Released with nothing left to book: release() would return at once.

@@ -220,49 +220,48 @@ void tally(const Output& o, Tally& t) {
 
 }  // namespace
 
-void DemScene::pair_chunk(std::size_t c, double dt_advance, bool scatter, Tally& out) {
+void DemScene::pair_chunk(std::size_t c, double dt_advance, Tally& out) {
   // Summed on the stack and stored once: the chunks' tallies share cache lines.
   Tally t;
   const std::size_t end = std::min(contacts_.pairs.size(), (c + 1) * kPassChunk);
+  const std::uint32_t* owner_end = contacts_.owner_end.data();
   for (std::size_t p = c * kPassChunk; p < end; ++p) {
     pair_contact(p, dt_advance);
     const ContactOutput& o = contacts_.pair_out[p];
     tally(o, t);  // while the output is in cache
-    if (!scatter || !o.active) continue;
+    if (!o.active) continue;
     const std::uint32_t i = contacts_.pairs[p].i, j = contacts_.pairs[p].j;
-    bodies_.resultant[i] -= o.force;
-    bodies_.torque[i] += o.torque_a;
-    bodies_.resultant[j] += o.force;
-    bodies_.torque[j] += o.torque_b;
+    if (p < owner_end[i]) {
+      bodies_.resultant[i] -= o.force;
+      bodies_.torque[i] += o.torque_a;
+    }
+    if (p < owner_end[j]) {
+      bodies_.resultant[j] += o.force;
+      bodies_.torque[j] += o.torque_b;
+    }
   }
   out = t;
 }
 
-long DemScene::body_chunk(std::size_t c, double dt_advance, bool scatter, Tally& out) {
+long DemScene::body_chunk(std::size_t c, double dt_advance, Tally& out) {
   Tally t;  // as in pair_chunk
-  // A body's force in a fixed order: gravity, its pairs in pair order, its walls in wall order.
-  // Scattered by the pair loop (one thread) or gathered here from the outputs: the same sums.
+  // A body's force in a fixed order: gravity, its pairs in pair order (those of its owner's
+  // run added by the pair loop, the rest here), its walls in wall order.
   const std::size_t end = std::min(size(), (c + 1) * kPassChunk), nw = container_.walls.size();
   long bad = long(size());
   for (std::size_t i = c * kPassChunk; i < end; ++i) {
     if (nw > 0) wall_contacts(i, dt_advance);
-    Vec3 f, tq;
-    if (scatter) {
-      f = bodies_.resultant[i];
-      tq = bodies_.torque[i];
-    } else {
-      f = options_.gravity * bodies_.mass[i];
-      for (std::uint32_t e = contacts_.body_start[i]; e < contacts_.body_start[i + 1]; ++e) {
-        const std::uint32_t entry = contacts_.body_entries[e];
-        const ContactOutput& o = contacts_.pair_out[entry >> 1];
-        if (!o.active) continue;
-        if (entry & 1u) {
-          f += o.force;
-          tq += o.torque_b;
-        } else {
-          f -= o.force;
-          tq += o.torque_a;
-        }
+    Vec3 f = bodies_.resultant[i], tq = bodies_.torque[i];
+    for (std::uint32_t e = contacts_.gather_from[i]; e < contacts_.body_start[i + 1]; ++e) {
+      const std::uint32_t entry = contacts_.body_entries[e];
+      const ContactOutput& o = contacts_.pair_out[entry >> 1];
+      if (!o.active) continue;
+      if (entry & 1u) {
+        f += o.force;
+        tq += o.torque_b;
+      } else {
+        f -= o.force;
+        tq += o.torque_a;
       }
     }
     for (std::size_t w = 0; w < nw; ++w) {
@@ -285,27 +284,36 @@ void DemScene::compute_forces(double dt_advance) {
   // One pass, whatever the thread count: the pairs in chunks (narrow phase, law, tallies),
   // then the bodies in chunks (walls, forces, damping). Each chunk's tallies are one
   // sequential sum, the chunks' sums are added in chunk order: the same bits on any number of
-  // threads. The serial policy (one thread) adds each pair's force to its two bodies as it is
-  // computed, the parallel one gathers each body's pairs in the body loop: the same order of
-  // the same terms (gravity, the pairs in pair order, the walls), so the same bits, and one
-  // thread does not re-read the outputs (the gather cost 15-20 % at 10^4 carrots). Both loops
-  // are split statically: the pairs are sorted by body, so a thread gathers mostly the outputs
-  // it wrote (dynamic chunks sent them to the other core: 1.5x instead of 1.9-2.1x on two
-  // threads, 10^4 spheres).
-  const bool scatter = threads_ == 1;
-  if (scatter) {
-    for (std::size_t i = 0; i < size(); ++i) {
-      bodies_.resultant[i] = options_.gravity * bodies_.mass[i];
-      bodies_.torque[i] = Vec3{};
-    }
+  // threads. A body's force is the same sum in the same order on any number of threads:
+  // gravity, its pairs in pair order, its walls. The pair loop runs in contiguous runs of
+  // chunks, one per thread, and the thread that runs a body's first pair adds the forces of its
+  // pairs in its run as it computes them; the body loop adds those of later runs (a body near
+  // the runs' border; contact_store.hpp). On one thread the pair loop adds everything and
+  // nothing is gathered; on two, only the border bodies re-read outputs (gathering every body's
+  // pairs cost 15-20 % at 10^4 carrots and kept 10^4 spheres at 1.4x on two threads).
+  const long n = long(size());
+  POLYELL_PARALLEL_FOR(threads_)
+  for (long i = 0; i < n; ++i) {
+    bodies_.resultant[i] = options_.gravity * bodies_.mass[i];
+    bodies_.torque[i] = Vec3{};
   }
-  const std::size_t pair_chunks = (contacts_.pairs.size() + kPassChunk - 1) / kPassChunk;
+  const std::size_t pair_chunks = contacts_.pass_chunks();
   const std::size_t body_chunks = (size() + kPassChunk - 1) / kPassChunk;
   chunk_tally_.assign(pair_chunks + body_chunks, Tally{});  // capacity kept: no allocation
   Tally* part = chunk_tally_.data();
+  const int runs = contacts_.threads;
+#ifdef _OPENMP
+#pragma omp parallel num_threads(threads_) if (threads_ > 1)
+#endif
+  {
+    // Each run by one thread (a smaller team than asked takes several runs each): the runs'
+    // owners then never add into the same body.
+    const TeamMember tm = team_member();
+    for (int r = tm.thread; r < runs; r += tm.size)
+      for (std::size_t c = contacts_.run_chunk(r); c < contacts_.run_chunk(r + 1); ++c)
+        pair_chunk(c, dt_advance, part[c]);
+  }
   const long npc = long(pair_chunks), nbc = long(body_chunks);
-  POLYELL_PARALLEL_FOR(threads_)
-  for (long c = 0; c < npc; ++c) pair_chunk(std::size_t(c), dt_advance, scatter, part[c]);
   long bad = long(size());
 #ifdef _OPENMP
 // clang-format off
@@ -314,7 +322,7 @@ void DemScene::compute_forces(double dt_advance) {
 // clang-format on
 #endif
   for (long c = 0; c < nbc; ++c)
-    bad = std::min(bad, body_chunk(std::size_t(c), dt_advance, scatter, part[npc + c]));
+    bad = std::min(bad, body_chunk(std::size_t(c), dt_advance, part[npc + c]));
   runaway_ = bad;
   Tally sum;
   for (const Tally& t : chunk_tally_) sum += t;

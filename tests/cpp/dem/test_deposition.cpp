@@ -8,6 +8,10 @@
 #include <random>
 #include <string>
 
+#ifdef _OPENMP
+#include <omp.h>
+#endif
+
 #include "dem/placement.hpp"
 #include "dem/scene.hpp"
 #include "common/refusal.hpp"
@@ -68,19 +72,35 @@ TEST(Placement, RejectsParticlesWiderThanTheContainer) {
 TEST(Scene, ResultsDoNotDependOnThreadCount) {
   // Soft material: a large time step, so the column collapses within a few hundred steps. More
   // bodies than one chunk of the contact pass (256), so both of its loops run on two threads.
+  // The pair loop runs in one contiguous run of chunks per thread, each body's forces added by
+  // the thread of its first pair and the rest gathered: three threads (uneven runs), and two
+  // runs taken by a team of one (a parallel region nested in another gets one thread).
   const auto shapes = mixed(400, 5);
-  SceneOptions o1, o2;
+  SceneOptions o1, o2, o3;
   o1.threads = 1;
   o2.threads = 2;
+  o3.threads = 3;
   Material soft = test::material();
   soft.young = 1e7;
   DemScene a = deposition_scene(shapes, soft, 8.0, 7, o1);
   DemScene b = deposition_scene(shapes, soft, 8.0, 7, o2);
+  DemScene c = deposition_scene(shapes, soft, 8.0, 7, o3);
+  DemScene d = deposition_scene(shapes, soft, 8.0, 7, o2);
   a.step(500);
   b.step(500);
+  c.step(500);
+#ifdef _OPENMP
+  omp_set_max_active_levels(1);
+#pragma omp parallel num_threads(2)
+#pragma omp single
+#endif
+  d.step(500);
   ASSERT_GT(a.contacts().size(), 300u);
+  ASSERT_GT(a.stats().candidate_pairs, 3 * ContactStore::kPassChunk);  // runs of several chunks
   // The whole dynamic state (poses, momenta, contact histories, caches, energy tallies).
   EXPECT_TRUE(a.save_state() == b.save_state());
+  EXPECT_TRUE(a.save_state() == c.save_state());
+  EXPECT_TRUE(a.save_state() == d.save_state());
   for_each_term(a.energy(), [&, e = b.energy()](const char* name, double value) {
     for_each_term(e, [&](const char* other, double v) {
       if (std::string(name) == other) {
