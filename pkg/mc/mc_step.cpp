@@ -107,7 +107,10 @@ void MonteCarloPacking::evaluate_pairs() {
   slots_.resize(near_count_);
   moves_.resize(near_count_);
   const long m = static_cast<long>(near_count_);
-#pragma omp parallel for schedule(dynamic, 64) num_threads(thread_count()) if (worth_parallel(m))
+  // Split statically: the near pairs are in pair order (sorted by body), so each step a thread
+  // takes the same pairs and bodies, whose caches and poses stay in its core's cache (chunks
+  // of 64 handed out dynamically cost 20 % a step at 10^4 carrots on two threads).
+#pragma omp parallel for schedule(static) num_threads(thread_count()) if (worth_parallel(m))
   for (long q = 0; q < m; ++q) {
     const std::uint32_t k = near_[q];
     Pair& p = pairs_[k];
