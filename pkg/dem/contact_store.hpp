@@ -10,6 +10,7 @@
 #include <cstdint>
 #include <vector>
 
+#include "base/parallel.hpp"
 #include "contact/broad_phase.hpp"
 #include "contact/contact.hpp"
 #include "dem/body_store.hpp"
@@ -82,8 +83,9 @@ struct ContactStore {
   /// list).
   void index(const BodyStore& bodies);
   std::size_t pass_chunks() const { return (pairs.size() + kPassChunk - 1) / kPassChunk; }
-  /// The first chunk of thread t's run (t = threads: the end).
-  std::size_t run_chunk(int t) const { return pass_chunks() * std::size_t(t) / std::size_t(threads); }
+  /// The first chunk of thread t's run (t = threads: the end): thread t's share of the chunks
+  /// as a team of `threads` splits them (TeamMember).
+  std::size_t run_chunk(int t) const { return TeamMember{t, threads}.lo(pass_chunks()); }
   std::size_t pass_end(int t) const { return std::min(pairs.size(), kPassChunk * run_chunk(t + 1)); }
 
  private:
