@@ -19,6 +19,8 @@ void ContactStore::init(std::size_t n, std::size_t nw, bool with_rolling) {
   wall_state.assign(n * nw, PairState{});
   wall_out.assign(n * nw, Output{});
   wall_rolling.assign(rolling ? n * nw : 0, Rolling{});
+  pair_couple.clear();
+  wall_couple.assign(rolling ? n * nw : 0, Vec3{});
   wall_clear.assign(n * nw, -std::numeric_limits<double>::infinity());
   need_rebuild = true;
 }
@@ -58,6 +60,7 @@ double ContactStore::rebuild(const BodyStore& bodies, double margin) {
   pair_state.swap(carried_);
   pair_rolling.swap(carried_rolling_);
   pair_out.resize(pairs.size());  // every field read is rewritten by the next contact pass
+  pair_couple.resize(rolling ? pairs.size() : 0);
   index(bodies);
   need_rebuild = false;
   return released;

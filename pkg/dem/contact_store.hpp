@@ -41,13 +41,16 @@ struct ContactStore {
     bool certified = false;
     double cert_gap = 0.0, cert_travel = 0.0;
   };
+  // The torques are not kept: a contact's torque on a body is its arm (point - centroid)
+  // crossed with its force, plus the rolling couple where the law has one (torque_on_a,
+  // torque_on_b), formed where it is added. 112 bytes a contact, not 160: 10^5 spheres step
+  // faster by what that saves in memory traffic (bench/results/2026-12-23-output.md).
   struct Output {  // what release(), the tallies and the gathering read first: 64 bytes
     bool active = false, sliding = false, not_converged = false;
     bool cold = false;    // this step's query started without a warm-start normal
     int iterations = -1;  // Newton iterations of this step's query; -1: no query
     double depth = 0.0, elastic = 0.0, damping_work = 0.0, friction_work = 0.0;
     Vec3 force;  // on B (pairs) / on the wall (walls), N
-    Vec3 torque_a, torque_b;
     Vec3 point, normal;
   };
 
@@ -58,6 +61,8 @@ struct ContactStore {
   std::vector<Output> pair_out;
   bool rolling = false;  // the law has rolling resistance: pair_rolling, wall_rolling are kept
   std::vector<Rolling> pair_rolling, wall_rolling;  // as pair_state, wall_state, where `rolling`
+  // The rolling couple on B of the last contact pass (as pair_out, wall_out), where `rolling`.
+  std::vector<Vec3> pair_couple, wall_couple;
   std::vector<std::uint32_t> body_start, body_entries;  // CSR: 2 * pair + (body is B)
   // The contact pass's split of the pairs by thread: `threads` contiguous runs of whole chunks
   // of kPassChunk pairs, in thread order (pass_end(t): the end of thread t's run). A body's
@@ -100,6 +105,21 @@ struct ContactStore {
   Rolling* wall_roll(std::size_t k) { return rolling ? &wall_rolling[k] : nullptr; }
   const Rolling* pair_roll(std::size_t p) const { return rolling ? &pair_rolling[p] : nullptr; }
   const Rolling* wall_roll(std::size_t k) const { return rolling ? &wall_rolling[k] : nullptr; }
+
+  /// The contact's torque on A (at a_pos, its centroid) and on B, of its output and its rolling
+  /// couple on B (null: none). The one expression of the torques, wherever they are added.
+  static Vec3 torque_on_a(const Output& o, const Vec3& a_pos, const Vec3* couple) {
+    const Vec3 t = cross(o.point - a_pos, -o.force);
+    return couple ? t - *couple : t;
+  }
+  static Vec3 torque_on_b(const Output& o, const Vec3& b_pos, const Vec3* couple) {
+    const Vec3 t = cross(o.point - b_pos, o.force);
+    return couple ? t + *couple : t;
+  }
+  Vec3* pair_couple_of(std::size_t p) { return rolling ? &pair_couple[p] : nullptr; }
+  Vec3* wall_couple_of(std::size_t k) { return rolling ? &wall_couple[k] : nullptr; }
+  const Vec3* pair_couple_of(std::size_t p) const { return rolling ? &pair_couple[p] : nullptr; }
+  const Vec3* wall_couple_of(std::size_t k) const { return rolling ? &wall_couple[k] : nullptr; }
 
   /// ContactHistory::stored_energy() of the two parts.
   static double stored_energy(const PairState& s, const Rolling* r) {

@@ -262,9 +262,10 @@ class DemScene {
   void pair_contact(std::size_t p, double dt_advance);
   void wall_contacts(std::size_t i, double dt_advance);
   /// The contact law on a touching pair (j: body B) or wall contact (j < 0: a wall, at rest),
-  /// r the kernel's answer, into the contact's history and output: the one kinematics of both.
+  /// r the kernel's answer, into the contact's history and output (and its rolling couple,
+  /// where `couple` is not null): the one kinematics of both.
   void contact_force(PairState& state, ContactStore::Rolling* rolling, ContactOutput& out,
-                     const ContactResult& r, std::size_t i, long j, double effective_radius,
+                     Vec3* couple, const ContactResult& r, std::size_t i, long j, double effective_radius,
                      double effective_mass, double dt_advance) const;
   struct Tally {  // sums of one chunk of the contact pass
     double elastic = 0.0, damping = 0.0, friction = 0.0, local = 0.0;

@@ -81,15 +81,16 @@ void DemScene::pair_contact(std::size_t p, double dt_advance) {
                             ? contacts_.pair_radius[p]
                             : effective_radius(r.radius_a, r.radius_b,
                                                1e-6 * std::min(bodies_.bound[i], bodies_.bound[j]));
-  contact_force(st, roll, o, r, i, long(j), radius, contacts_.pair_mass[p], dt_advance);
+  contact_force(st, roll, o, contacts_.pair_couple_of(p), r, i, long(j), radius,
+                contacts_.pair_mass[p], dt_advance);
   o.not_converged = r.status == ContactStatus::NotConverged;
   o.iterations = r.iterations;
   o.cold = cold;
 }
 
 void DemScene::contact_force(PairState& st, ContactStore::Rolling* roll, ContactOutput& o,
-                             const ContactResult& r, std::size_t i, long j, double radius,
-                             double mass, double dt_advance) const {
+                             Vec3* couple, const ContactResult& r, std::size_t i, long j,
+                             double radius, double mass, double dt_advance) const {
   // Body i is A; B is body j, or for j < 0 a wall: at rest, of infinite mass and arm.
   if (!st.active) {
     st.active = true;
@@ -123,8 +124,7 @@ void DemScene::contact_force(PairState& st, ContactStore::Rolling* roll, Contact
   o.active = true;
   o.sliding = f.sliding;
   o.force = f.force;
-  o.torque_a = cross(arm_a, -f.force) - f.torque;
-  if (!wall) o.torque_b = cross(arm_b, f.force) + f.torque;
+  if (couple) *couple = f.torque;  // the arms' torques are formed where they are added
   o.point = point;
   o.normal = r.normal;
   o.depth = r.depth;
@@ -163,7 +163,7 @@ void DemScene::wall_contacts(std::size_t i, double dt_advance) {
       release(st, roll, o, dt_advance);
       continue;
     }
-    contact_force(st, roll, o, r, i, -1,
+    contact_force(st, roll, o, contacts_.wall_couple_of(i * nw + w), r, i, -1,
                   effective_radius(r.radius_a, r.radius_b, 1e-6 * bodies_.bound[i]),
                   bodies_.mass[i], dt_advance);
   }
@@ -235,13 +235,14 @@ void DemScene::pair_chunk(std::size_t c, double dt_advance, Tally& out) {
     tally(o, t);  // while the output is in cache
     if (!o.active) continue;
     const std::uint32_t i = contacts_.pairs[p].i, j = contacts_.pairs[p].j;
+    const Vec3* couple = contacts_.pair_couple_of(p);
     if (p < owner_end[i]) {
       bodies_.resultant[i] -= o.force;
-      bodies_.torque[i] += o.torque_a;
+      bodies_.torque[i] += ContactStore::torque_on_a(o, bodies_.pos[i], couple);
     }
     if (p < owner_end[j]) {
       bodies_.resultant[j] += o.force;
-      bodies_.torque[j] += o.torque_b;
+      bodies_.torque[j] += ContactStore::torque_on_b(o, bodies_.pos[j], couple);
     }
   }
   out = t;
@@ -260,12 +261,13 @@ long DemScene::body_chunk(std::size_t c, double dt_advance, Tally& out) {
       const std::uint32_t entry = contacts_.body_entries[e];
       const ContactOutput& o = contacts_.pair_out[entry >> 1];
       if (!o.active) continue;
+      const Vec3* couple = contacts_.pair_couple_of(entry >> 1);
       if (entry & 1u) {
         f += o.force;
-        tq += o.torque_b;
+        tq += ContactStore::torque_on_b(o, bodies_.pos[i], couple);
       } else {
         f -= o.force;
-        tq += o.torque_a;
+        tq += ContactStore::torque_on_a(o, bodies_.pos[i], couple);
       }
     }
     for (std::size_t w = 0; w < nw; ++w) {
@@ -275,7 +277,7 @@ long DemScene::body_chunk(std::size_t c, double dt_advance, Tally& out) {
       tally(o, t);
       if (!o.active) continue;
       f -= o.force;
-      tq += o.torque_a;
+      tq += ContactStore::torque_on_a(o, bodies_.pos[i], contacts_.wall_couple_of(i * nw + w));
     }
     if (finish_body(i, f, tq, dt_advance) && bad == long(size())) bad = long(i);
     t.local += bodies_.local_work[i];

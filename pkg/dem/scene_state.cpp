@@ -22,8 +22,9 @@ namespace {
 
 constexpr const char* kKind = "DemScene";
 // 2: rolling resistance (material and springs); 3: wall clearance certificates; 4: bodies in
-// the scene's internal (Morton) order, with the permutation to user ids among the constants.
-constexpr std::uint32_t kVersion = 5;
+// the scene's internal (Morton) order, with the permutation to user ids among the constants;
+// 6: the contact outputs without torques (formed from force and point where they are added).
+constexpr std::uint32_t kVersion = 6;
 
 void put_cache(SnapshotWriter& w, const ContactCache& c) {
   w.put(c.normal);
@@ -98,7 +99,7 @@ void DemScene::put_output(SnapshotWriter& w, const ContactOutput& o) {
   w.put(o.not_converged);
   w.put(o.cold);
   w.put(o.iterations);
-  for (const Vec3* v : {&o.force, &o.torque_a, &o.torque_b, &o.point, &o.normal}) w.put(*v);
+  for (const Vec3* v : {&o.force, &o.point, &o.normal}) w.put(*v);
   for (double v : {o.depth, o.elastic, o.damping_work, o.friction_work}) w.put(v);
 }
 
@@ -108,7 +109,7 @@ void DemScene::get_output(SnapshotReader& r, ContactOutput& o) {
   o.not_converged = r.get_bool();
   o.cold = r.get_bool();
   o.iterations = r.get_int();
-  for (Vec3* v : {&o.force, &o.torque_a, &o.torque_b, &o.point, &o.normal}) *v = r.get_vec3();
+  for (Vec3* v : {&o.force, &o.point, &o.normal}) *v = r.get_vec3();
   for (double* v : {&o.depth, &o.elastic, &o.damping_work, &o.friction_work}) *v = r.get_double();
 }
 
@@ -347,6 +348,7 @@ void DemScene::load_state(const std::string& snapshot) {
   contacts_.pair_state.swap(pair_state);
   contacts_.pair_rolling.swap(pair_rolling);
   contacts_.pair_out.swap(pair_out);
+  contacts_.pair_couple.assign(contacts_.rolling ? contacts_.pairs.size() : 0, Vec3{});
   contacts_.wall_state.swap(wall_state);
   contacts_.wall_rolling.swap(wall_rolling);
   contacts_.wall_out.swap(wall_out);
