@@ -10,19 +10,60 @@
 
 namespace polyell {
 
-void ContactStore::init(std::size_t n, std::size_t nw, bool with_rolling) {
+void ContactStore::init(std::size_t n, const std::vector<Wall>& walls, bool with_rolling) {
   pairs.clear();
   pair_state.clear();
   pair_out.clear();
   rolling = with_rolling;
   pair_rolling.clear();
-  wall_state.assign(n * nw, PairState{});
-  wall_out.assign(n * nw, Output{});
-  wall_rolling.assign(rolling ? n * nw : 0, Rolling{});
   pair_couple.clear();
-  wall_couple.assign(rolling ? n * nw : 0, Vec3{});
-  wall_clear.assign(n * nw, -std::numeric_limits<double>::infinity());
+  walls_ = walls;
+  slot_begin.assign(n + 1, 0);
+  slot_wall.clear();
+  wall_state.clear();
+  wall_out.clear();
+  wall_rolling.clear();
+  wall_couple.clear();
+  wall_clear.clear();
   need_rebuild = true;
+}
+
+void ContactStore::rebuild_walls(const BodyStore& bodies, double margin) {
+  // A slot for each wall whose gap to the body's bounding sphere is below the margin, carried
+  // from the last list where it was there (both lists in (body, wall) order), else released.
+  const std::size_t n = bodies.size(), nw = walls_.size();
+  const double inf = std::numeric_limits<double>::infinity();
+  slot_begin_.resize(n + 1);
+  slot_wall_.clear();
+  wall_state_.clear();
+  wall_out_.clear();
+  wall_rolling_.clear();
+  wall_clear_.clear();
+  slot_begin_[0] = 0;
+  for (std::size_t i = 0; i < n; ++i) {
+    std::uint32_t old = slot_begin[i];
+    const std::uint32_t old_end = slot_begin[i + 1];
+    for (std::uint32_t w = 0; w < nw; ++w) {
+      while (old < old_end && slot_wall[old] < w) ++old;
+      const bool kept = old < old_end && slot_wall[old] == w;
+      const Wall& wall = walls_[w];
+      const double gap = dot(bodies.origin[i] - wall.point, wall.normal) - bodies.bound[i];
+      if (!(gap < margin)) continue;  // out of reach until the next rebuild: released
+      slot_wall_.push_back(w);
+      wall_state_.push_back(kept ? wall_state[old] : PairState{});
+      wall_out_.push_back(kept ? wall_out[old] : Output{});
+      if (rolling) wall_rolling_.push_back(kept ? wall_rolling[old] : Rolling{});
+      wall_clear_.push_back(kept ? wall_clear[old] : -inf);
+    }
+    slot_begin_[i + 1] = std::uint32_t(slot_wall_.size());
+  }
+  slot_begin.swap(slot_begin_);
+  slot_wall.swap(slot_wall_);
+  wall_state.swap(wall_state_);
+  wall_out.swap(wall_out_);
+  wall_rolling.swap(wall_rolling_);
+  wall_clear.swap(wall_clear_);
+  wall_couple.resize(rolling ? slot_wall.size() : 0);
 }
 
 double ContactStore::rebuild(const BodyStore& bodies, double margin) {
@@ -61,6 +102,7 @@ double ContactStore::rebuild(const BodyStore& bodies, double margin) {
   pair_rolling.swap(carried_rolling_);
   pair_out.resize(pairs.size());  // every field read is rewritten by the next contact pass
   pair_couple.resize(rolling ? pairs.size() : 0);
+  rebuild_walls(bodies, margin);
   index(bodies);
   need_rebuild = false;
   return released;

@@ -1,8 +1,8 @@
 // SPDX-License-Identifier: MIT
 // The contacts of a DemScene: the candidate pairs of the broad phase (Verlet list) with each
 // pair's persistent state (warm-start cache, tangential history, separation certificate) and
-// its output of the last contact pass, the same per body and wall, each body's pairs (CSR),
-// and the per-pair constants. Indices are the bodies' storage indices (body_store.hpp).
+// its output of the last contact pass, the same for the bodies within reach of a wall, each
+// body's pairs and wall slots (CSR), and the per-pair constants. Indices are the bodies' storage indices (body_store.hpp).
 #pragma once
 
 #include <algorithm>
@@ -15,6 +15,7 @@
 #include "contact/contact.hpp"
 #include "dem/body_store.hpp"
 #include "dem/contact_law.hpp"
+#include "dem/container.hpp"
 
 namespace polyell {
 
@@ -60,7 +61,7 @@ struct ContactStore {
   std::vector<PairState> pair_state;
   std::vector<Output> pair_out;
   bool rolling = false;  // the law has rolling resistance: pair_rolling, wall_rolling are kept
-  std::vector<Rolling> pair_rolling, wall_rolling;  // as pair_state, wall_state, where `rolling`
+  std::vector<Rolling> pair_rolling, wall_rolling;  // as pair_state, wall_slots, where `rolling`
   // The rolling couple on B of the last contact pass (as pair_out, wall_out), where `rolling`.
   std::vector<Vec3> pair_couple, wall_couple;
   std::vector<std::uint32_t> body_start, body_entries;  // CSR: 2 * pair + (body is B)
@@ -73,10 +74,17 @@ struct ContactStore {
   static constexpr std::size_t kPassChunk = 256;
   int threads = 1;
   std::vector<std::uint32_t> owner_end, gather_from;
-  std::vector<PairState> wall_state;                    // n x walls
+  // Wall slots: the (body, wall) couples within reach at the last rebuild, in (body, wall)
+  // order: body i's are slot_begin[i] .. slot_begin[i + 1], slot_wall[s] the wall of slot s.
+  // A body whose gap to a wall was at least the margin then cannot touch it before the next
+  // rebuild (no body moves more than half the margin between two), so it keeps no state for
+  // that wall: at 10^5 spheres in a box a dense n x walls store was a fifth of the memory.
+  std::vector<std::uint32_t> slot_begin;  // n + 1
+  std::vector<std::uint32_t> slot_wall;   // per slot
+  std::vector<PairState> wall_state;      // per slot
   std::vector<Output> wall_out;
-  // Wall clearance certificate (n x walls): while travel[i] < wall_clear[i * nw + w] the body
-  // has not moved far enough to reach wall w, whose contact is released and quiet (no output
+  // Wall clearance certificate (per slot): while travel[i] < wall_clear[s] the body has not
+  // moved far enough to reach the slot's wall, whose contact is released and quiet (no output
   // to book), so the wall is skipped; -inf: no certificate.
   std::vector<double> wall_clear;
   // Per candidate pair, rebuilt with the list: m* = m_A m_B / (m_A + m_B) and, for two
@@ -84,13 +92,13 @@ struct ContactStore {
   std::vector<double> pair_mass, pair_radius;
   bool need_rebuild = true;
 
-  /// Empty pair list, the wall slots of n bodies and nw walls released; `with_rolling`: the
-  /// law has rolling resistance (its memory is kept).
-  void init(std::size_t n, std::size_t nw, bool with_rolling);
+  /// Empty pair list and wall slots for n bodies and the container's walls;
+  /// `with_rolling`: the law has rolling resistance (its memory is kept).
+  void init(std::size_t n, const std::vector<Wall>& walls, bool with_rolling);
   /// The candidates of the bodies' boxes (at origin and orientation, inflated by half the
-  /// margin), carrying the state of the pairs that persist; then the body index and the pair
-  /// constants. Returns the spring energy of the active contacts that left the list (lost).
-  /// The pass's thread count is `threads` (set before).
+  /// margin), carrying the state of the pairs that persist; the wall slots likewise; then the
+  /// body index and the pair constants. Returns the spring energy of the active contacts that
+  /// left the list (lost). The pass's thread count is `threads` (set before).
   double rebuild(const BodyStore& bodies, double margin);
   /// Each body's pairs (body_start, body_entries), their split by thread (owner_end,
   /// gather_from) and the pair constants, for the current pairs (after rebuild() or a restored
@@ -102,9 +110,9 @@ struct ContactStore {
   std::size_t run_chunk(int t) const { return TeamMember{t, threads}.lo(pass_chunks()); }
   std::size_t pass_end(int t) const { return std::min(pairs.size(), kPassChunk * run_chunk(t + 1)); }
   Rolling* pair_roll(std::size_t p) { return rolling ? &pair_rolling[p] : nullptr; }
-  Rolling* wall_roll(std::size_t k) { return rolling ? &wall_rolling[k] : nullptr; }
+  Rolling* wall_roll(std::size_t s) { return rolling ? &wall_rolling[s] : nullptr; }
   const Rolling* pair_roll(std::size_t p) const { return rolling ? &pair_rolling[p] : nullptr; }
-  const Rolling* wall_roll(std::size_t k) const { return rolling ? &wall_rolling[k] : nullptr; }
+  const Rolling* wall_roll(std::size_t s) const { return rolling ? &wall_rolling[s] : nullptr; }
 
   /// The contact's torque on A (at a_pos, its centroid) and on B, of its output and its rolling
   /// couple on B (null: none). The one expression of the torques, wherever they are added.
@@ -117,9 +125,9 @@ struct ContactStore {
     return couple ? t + *couple : t;
   }
   Vec3* pair_couple_of(std::size_t p) { return rolling ? &pair_couple[p] : nullptr; }
-  Vec3* wall_couple_of(std::size_t k) { return rolling ? &wall_couple[k] : nullptr; }
+  Vec3* wall_couple_of(std::size_t s) { return rolling ? &wall_couple[s] : nullptr; }
   const Vec3* pair_couple_of(std::size_t p) const { return rolling ? &pair_couple[p] : nullptr; }
-  const Vec3* wall_couple_of(std::size_t k) const { return rolling ? &wall_couple[k] : nullptr; }
+  const Vec3* wall_couple_of(std::size_t s) const { return rolling ? &wall_couple[s] : nullptr; }
 
   /// ContactHistory::stored_energy() of the two parts.
   static double stored_energy(const PairState& s, const Rolling* r) {
@@ -132,11 +140,21 @@ struct ContactStore {
   }
 
  private:
+  /// The wall slots at the bodies' origins (rebuild()), their state carried over.
+  void rebuild_walls(const BodyStore& bodies, double margin);
+
+  std::vector<Wall> walls_;
   // Scratch of rebuild(), kept between rebuilds.
   std::vector<CandidatePair> fresh_;
   std::vector<PairState> carried_;
   std::vector<Rolling> carried_rolling_;
   std::vector<std::uint32_t> fill_;
+  std::vector<std::uint32_t> slot_begin_;
+  std::vector<std::uint32_t> slot_wall_;
+  std::vector<PairState> wall_state_;
+  std::vector<Output> wall_out_;
+  std::vector<Rolling> wall_rolling_;
+  std::vector<double> wall_clear_;
 };
 
 }  // namespace polyell

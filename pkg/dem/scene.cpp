@@ -153,7 +153,7 @@ DemScene::DemScene(std::vector<PolyEllipsoid> shapes, const std::vector<Vec3>& c
     runaway_speed_ = 20.0 * (std::sqrt(2.0 * norm(options_.gravity) * span) + 1.0);
   }
 
-  contacts_.init(n, container_.walls.size(), law_.rolling().enabled());
+  contacts_.init(n, container_.walls, law_.rolling().enabled());
   for (std::size_t i = 0; i < n; ++i) bodies_.update_derived(i);
   rebuild();
   compute_forces(0.0);
@@ -288,13 +288,13 @@ double DemScene::contact_stability_dt(std::string* culprit) const {
         RollingResistance::inertia(bodies_.mass[i], norm(di), bodies_.mass[j], norm(dj)));
     consider(std::max(normal, tangential), roll, long(i), long(j), o.depth, kn);
   }
-  const std::size_t nw = container_.walls.size();
   for (std::size_t i = 0; i < size(); ++i)
-    for (std::size_t k = 0; k < nw; ++k) {
-      const ContactOutput& o = contacts_.wall_out[i * nw + k];
+    for (std::uint32_t s = contacts_.slot_begin[i]; s < contacts_.slot_begin[i + 1]; ++s) {
+      const ContactOutput& o = contacts_.wall_out[s];
       if (!o.active) continue;
-      const ContactStore::Rolling* rh = contacts_.wall_roll(i * nw + k);
-      const double kt = contacts_.wall_state[i * nw + k].spring.stiffness, kn = kt / ratio;
+      const std::size_t k = contacts_.slot_wall[s];
+      const ContactStore::Rolling* rh = contacts_.wall_roll(s);
+      const double kt = contacts_.wall_state[s].spring.stiffness, kn = kt / ratio;
       const Vec3 d = o.point - bodies_.pos[i];
       const double roll =
           rolling_mode(rh ? rh->rolling_stiffness : 0.0, max_inv_inertia(i),
@@ -510,11 +510,11 @@ std::vector<ContactRecord> DemScene::contacts() const {
     if (ui < uj) out.push_back({ui, uj, o.point, o.normal, o.depth, -o.force, o.sliding});
     else out.push_back({uj, ui, o.point, -o.normal, o.depth, o.force, o.sliding});
   }
-  const std::size_t nw = container_.walls.size();
   for (std::size_t i = 0; i < size(); ++i)
-    for (std::size_t k = 0; k < nw; ++k) {
-      const ContactOutput& o = contacts_.wall_out[i * nw + k];
-      if (o.active) out.push_back({user_id(i), -1 - long(k), o.point, o.normal, o.depth, -o.force, o.sliding});
+    for (std::uint32_t s = contacts_.slot_begin[i]; s < contacts_.slot_begin[i + 1]; ++s) {
+      const ContactOutput& o = contacts_.wall_out[s];
+      const long k = long(contacts_.slot_wall[s]);
+      if (o.active) out.push_back({user_id(i), -1 - k, o.point, o.normal, o.depth, -o.force, o.sliding});
     }
   std::sort(out.begin(), out.end(), [](const ContactRecord& a, const ContactRecord& b) {
     return a.i != b.i ? a.i < b.i : a.j < b.j;
@@ -538,7 +538,6 @@ void DemScene::after_edit(const std::vector<unsigned char>& moved) {
             ? Vec3{}
             : polyell::angular_velocity(bodies_.q_principal[i], w[i], bodies_.inv_inertia[i]);
   }
-  const std::size_t nw = container_.walls.size();
   // Positions may have jumped without travel: no wall clearance holds any more.
   std::fill(contacts_.wall_clear.begin(), contacts_.wall_clear.end(),
             -std::numeric_limits<double>::infinity());
@@ -549,9 +548,9 @@ void DemScene::after_edit(const std::vector<unsigned char>& moved) {
     }
   for (std::size_t i = 0; i < n; ++i)
     if (moved[i])
-      for (std::size_t k = 0; k < nw; ++k) {
-        contacts_.wall_state[i * nw + k] = PairState{};
-        ContactStore::reset(contacts_.wall_state[i * nw + k], contacts_.wall_roll(i * nw + k));
+      for (std::uint32_t s = contacts_.slot_begin[i]; s < contacts_.slot_begin[i + 1]; ++s) {
+        contacts_.wall_state[s] = PairState{};
+        ContactStore::reset(contacts_.wall_state[s], contacts_.wall_roll(s));
       }
   rebuild();
   compute_forces(0.0);

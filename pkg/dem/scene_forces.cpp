@@ -134,15 +134,14 @@ void DemScene::contact_force(PairState& st, ContactStore::Rolling* roll, Contact
 }
 
 void DemScene::wall_contacts(std::size_t i, double dt_advance) {
-  const std::size_t nw = container_.walls.size();
   const double travel = bodies_.travel[i];
-  for (std::size_t w = 0; w < nw; ++w) {
-    double& clear = contacts_.wall_clear[i * nw + w];
+  for (std::uint32_t s = contacts_.slot_begin[i]; s < contacts_.slot_begin[i + 1]; ++s) {
+    double& clear = contacts_.wall_clear[s];
     if (travel < clear) continue;  // still out of reach: released and quiet, nothing to do
-    const Wall& wall = container_.walls[w];
-    PairState& st = contacts_.wall_state[i * nw + w];
-    ContactStore::Rolling* roll = contacts_.wall_roll(i * nw + w);
-    ContactOutput& o = contacts_.wall_out[i * nw + w];
+    const Wall& wall = container_.walls[contacts_.slot_wall[s]];
+    PairState& st = contacts_.wall_state[s];
+    ContactStore::Rolling* roll = contacts_.wall_roll(s);
+    ContactOutput& o = contacts_.wall_out[s];
     const double height = dot(bodies_.origin[i] - wall.point, wall.normal);
     if (height >= bodies_.bound[i]) {
       release(st, roll, o, dt_advance);
@@ -163,7 +162,7 @@ void DemScene::wall_contacts(std::size_t i, double dt_advance) {
       release(st, roll, o, dt_advance);
       continue;
     }
-    contact_force(st, roll, o, contacts_.wall_couple_of(i * nw + w), r, i, -1,
+    contact_force(st, roll, o, contacts_.wall_couple_of(s), r, i, -1,
                   effective_radius(r.radius_a, r.radius_b, 1e-6 * bodies_.bound[i]),
                   bodies_.mass[i], dt_advance);
   }
@@ -252,10 +251,11 @@ long DemScene::body_chunk(std::size_t c, double dt_advance, Tally& out) {
   Tally t;  // as in pair_chunk
   // A body's force in a fixed order: gravity, its pairs in pair order (those of its owner's
   // run added by the pair loop, the rest here), its walls in wall order.
-  const std::size_t end = std::min(size(), (c + 1) * kPassChunk), nw = container_.walls.size();
+  const std::size_t end = std::min(size(), (c + 1) * kPassChunk);
   long bad = long(size());
   for (std::size_t i = c * kPassChunk; i < end; ++i) {
-    if (nw > 0) wall_contacts(i, dt_advance);
+    const std::uint32_t s0 = contacts_.slot_begin[i], s1 = contacts_.slot_begin[i + 1];
+    if (s0 < s1) wall_contacts(i, dt_advance);
     Vec3 f = bodies_.resultant[i], tq = bodies_.torque[i];
     for (std::uint32_t e = contacts_.gather_from[i]; e < contacts_.body_start[i + 1]; ++e) {
       const std::uint32_t entry = contacts_.body_entries[e];
@@ -270,14 +270,14 @@ long DemScene::body_chunk(std::size_t c, double dt_advance, Tally& out) {
         tq += ContactStore::torque_on_a(o, bodies_.pos[i], couple);
       }
     }
-    for (std::size_t w = 0; w < nw; ++w) {
+    for (std::uint32_t s = s0; s < s1; ++s) {
       // A wall certified out of reach has a quiet output: it would add +0 and no counts.
-      if (bodies_.travel[i] < contacts_.wall_clear[i * nw + w]) continue;
-      const ContactOutput& o = contacts_.wall_out[i * nw + w];
+      if (bodies_.travel[i] < contacts_.wall_clear[s]) continue;
+      const ContactOutput& o = contacts_.wall_out[s];
       tally(o, t);
       if (!o.active) continue;
       f -= o.force;
-      tq += ContactStore::torque_on_a(o, bodies_.pos[i], contacts_.wall_couple_of(i * nw + w));
+      tq += ContactStore::torque_on_a(o, bodies_.pos[i], contacts_.wall_couple_of(s));
     }
     if (finish_body(i, f, tq, dt_advance) && bad == long(size())) bad = long(i);
     t.local += bodies_.local_work[i];

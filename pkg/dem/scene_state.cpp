@@ -4,7 +4,7 @@
 // Saved: everything a step reads that is not a function of the constructor's inputs — the
 // leap-frog state (x, q at t; v, L at t - dt/2), the forces at t, the Verlet bookkeeping, the
 // candidate pairs with their warm-start normals, tangential and rolling springs and separation
-// certificates, the wall contacts and their clearance certificates, the last contact outputs,
+// certificates, the wall slots with their contacts and clearance certificates, the last contact outputs,
 // time, step, dt, energies and statistics. Not saved, rebuilt: the per-body pair index and the
 // per-pair constants (m*, R* of sphere pairs), functions of the pair list, and the shape-frame
 // pose (a function of the principal-frame one). The constants the dynamics
@@ -23,7 +23,8 @@ namespace {
 constexpr const char* kKind = "DemScene";
 // 2: rolling resistance (material and springs); 3: wall clearance certificates; 4: bodies in
 // the scene's internal (Morton) order, with the permutation to user ids among the constants;
-// 6: the contact outputs without torques (formed from force and point where they are added).
+// 6: the contact outputs without torques (formed from force and point where they are added),
+// wall contacts only for the bodies within reach of a wall (slots).
 constexpr std::uint32_t kVersion = 6;
 
 void put_cache(SnapshotWriter& w, const ContactCache& c) {
@@ -168,6 +169,8 @@ std::string DemScene::save_state() const {
   };
   put_states(contacts_.pair_state, contacts_.pair_rolling);
   w.put_all(contacts_.pair_out, put_output);
+  w.put_all(contacts_.slot_begin);
+  w.put_all(contacts_.slot_wall);
   put_states(contacts_.wall_state, contacts_.wall_rolling);
   w.put_all(contacts_.wall_out, put_output);
   w.put_all(contacts_.wall_clear);
@@ -294,10 +297,25 @@ void DemScene::load_state(const std::string& snapshot) {
   };
   get_states(pair_state, pair_rolling, np);
   r.get_all(pair_out, np, get_output);
-  get_states(wall_state, wall_rolling, n * container_.walls.size());
-  r.get_all(wall_out, n * container_.walls.size(), get_output);
+  // Wall slots: body i's are slot_begin[i] .. slot_begin[i + 1], in increasing wall order.
+  const std::size_t nw = container_.walls.size();
+  const auto u32 = [](SnapshotReader& sr, std::uint32_t& v) { v = sr.get_u32(); };
+  std::vector<std::uint32_t> slot_begin, slot_wall;
+  r.get_all(slot_begin, n + 1, u32);
+  if (slot_begin[0] != 0) r.fail("wall slots start at " + std::to_string(slot_begin[0]));
+  for (std::size_t i = 0; i < n; ++i)
+    if (!(slot_begin[i] <= slot_begin[i + 1] && slot_begin[i + 1] - slot_begin[i] <= nw))
+      r.fail("wall slots of body " + std::to_string(i) + " out of range");
+  const std::size_t ns = slot_begin[n];
+  r.get_all(slot_wall, ns, u32);
+  for (std::size_t i = 0; i < n; ++i)
+    for (std::uint32_t k = slot_begin[i]; k < slot_begin[i + 1]; ++k)
+      if (!(slot_wall[k] < nw && (k == slot_begin[i] || slot_wall[k - 1] < slot_wall[k])))
+        r.fail("wall slot " + std::to_string(k) + " names wall " + std::to_string(slot_wall[k]));
+  get_states(wall_state, wall_rolling, ns);
+  r.get_all(wall_out, ns, get_output);
   std::vector<double> wall_clear;
-  r.get_all(wall_clear, n * container_.walls.size(), real);
+  r.get_all(wall_clear, ns, real);
   const bool need_rebuild = r.get_bool();
 
   r.section("bookkeeping");
@@ -349,10 +367,13 @@ void DemScene::load_state(const std::string& snapshot) {
   contacts_.pair_rolling.swap(pair_rolling);
   contacts_.pair_out.swap(pair_out);
   contacts_.pair_couple.assign(contacts_.rolling ? contacts_.pairs.size() : 0, Vec3{});
+  contacts_.slot_begin.swap(slot_begin);
+  contacts_.slot_wall.swap(slot_wall);
   contacts_.wall_state.swap(wall_state);
   contacts_.wall_rolling.swap(wall_rolling);
   contacts_.wall_out.swap(wall_out);
   contacts_.wall_clear.swap(wall_clear);
+  contacts_.wall_couple.assign(contacts_.rolling ? ns : 0, Vec3{});
   contacts_.need_rebuild = need_rebuild;
   dissipated_ = dissipated;
   elastic_ = elastic;

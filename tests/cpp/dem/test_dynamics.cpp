@@ -79,6 +79,29 @@ TEST(Dynamics, WallRestitution) {
   EXPECT_NEAR(s.velocity(0).z / 3.0, 0.6, 1e-2);
 }
 
+TEST(Dynamics, WallFarAtTheStartIsReachedAndBouncesOff) {
+  // The scene keeps a wall contact only for the bodies within reach of the wall at the last
+  // neighbour-list rebuild: this one starts 8 m (16 radii) from the wall it flies into, far
+  // out of reach of all five, and must still meet it at the restitution chosen.
+  Material m = test::material(0.6, 0.5);
+  SceneOptions o = test::no_gravity(0.05);
+  const Container box = Container::open_box({-5, -5, 0}, {5, 5, 10});
+  DemScene s({PolyEllipsoid::sphere(0.5)}, {{-3.5, 0, 5}}, {Quat{}}, m, box, o);
+  s.set_velocities({{3.0, 0, 0}});
+  bool touched = false;
+  for (int k = 0; k < 1000000; ++k) {
+    s.step(1);
+    const std::vector<ContactRecord> c = s.contacts();
+    const bool now = !c.empty();
+    if (now) EXPECT_EQ(c[0].j, -1 - 2) << "wall 2, x+ (open_box: floor, x-, x+, y-, y+)";
+    if (touched && !now) break;
+    touched = touched || now;
+  }
+  ASSERT_TRUE(touched);
+  EXPECT_NEAR(-s.velocity(0).x / 3.0, 0.6, 1e-2);
+  EXPECT_NEAR(s.centroid(0).y, 0.0, 1e-12);
+}
+
 // A sphere with blocked rotation resting on a floor under gravity tilted by theta.
 double incline_travel(double theta_deg, double friction, double duration, double* accel) {
   const double th = theta_deg * M_PI / 180.0, g = 9.81;
