@@ -2,7 +2,8 @@
 // The contacts of a DemScene: the candidate pairs of the broad phase (Verlet list) with each
 // pair's persistent state (warm-start cache, tangential history, separation certificate) and
 // its output of the last contact pass, the same for the bodies within reach of a wall, each
-// body's pairs and wall slots (CSR), and the per-pair constants. Indices are the bodies' storage indices (body_store.hpp).
+// body's pairs and wall slots (CSR), and the per-pair constants. Indices are the bodies'
+// storage indices (body_store.hpp).
 #pragma once
 
 #include <algorithm>

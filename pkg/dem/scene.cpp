@@ -514,7 +514,8 @@ std::vector<ContactRecord> DemScene::contacts() const {
     for (std::uint32_t s = contacts_.slot_begin[i]; s < contacts_.slot_begin[i + 1]; ++s) {
       const ContactOutput& o = contacts_.wall_out[s];
       const long k = long(contacts_.slot_wall[s]);
-      if (o.active) out.push_back({user_id(i), -1 - k, o.point, o.normal, o.depth, -o.force, o.sliding});
+      if (o.active)
+        out.push_back({user_id(i), -1 - k, o.point, o.normal, o.depth, -o.force, o.sliding});
     }
   std::sort(out.begin(), out.end(), [](const ContactRecord& a, const ContactRecord& b) {
     return a.i != b.i ? a.i < b.i : a.j < b.j;

@@ -265,8 +265,8 @@ class DemScene {
   /// r the kernel's answer, into the contact's history and output (and its rolling couple,
   /// where `couple` is not null): the one kinematics of both.
   void contact_force(PairState& state, ContactStore::Rolling* rolling, ContactOutput& out,
-                     Vec3* couple, const ContactResult& r, std::size_t i, long j, double effective_radius,
-                     double effective_mass, double dt_advance) const;
+                     Vec3* couple, const ContactResult& r, std::size_t i, long j,
+                     double effective_radius, double effective_mass, double dt_advance) const;
   struct Tally {  // sums of one chunk of the contact pass
     double elastic = 0.0, damping = 0.0, friction = 0.0, local = 0.0;
     long active = 0, not_converged = 0, queries = 0, iterations = 0, cold = 0;

@@ -4,10 +4,10 @@
 // Saved: everything a step reads that is not a function of the constructor's inputs — the
 // leap-frog state (x, q at t; v, L at t - dt/2), the forces at t, the Verlet bookkeeping, the
 // candidate pairs with their warm-start normals, tangential and rolling springs and separation
-// certificates, the wall slots with their contacts and clearance certificates, the last contact outputs,
-// time, step, dt, energies and statistics. Not saved, rebuilt: the per-body pair index and the
-// per-pair constants (m*, R* of sphere pairs), functions of the pair list, and the shape-frame
-// pose (a function of the principal-frame one). The constants the dynamics
+// certificates, the wall slots with their contacts and clearance certificates, the last
+// contact outputs, time, step, dt, energies and statistics. Not saved, rebuilt: the per-body
+// pair index and the per-pair constants (m*, R* of sphere pairs), functions of the pair list,
+// and the shape-frame pose (a function of the principal-frame one). The constants the dynamics
 // depend on (particle count and semi-axes, the body order, material, container, gravity, Verlet margin) are
 // saved too and must match the receiving scene, so a snapshot cannot be restored into a
 // different experiment. The thread count is not part of it: results do not depend on it.

@@ -93,7 +93,9 @@ TEST(Dynamics, WallFarAtTheStartIsReachedAndBouncesOff) {
     s.step(1);
     const std::vector<ContactRecord> c = s.contacts();
     const bool now = !c.empty();
-    if (now) EXPECT_EQ(c[0].j, -1 - 2) << "wall 2, x+ (open_box: floor, x-, x+, y-, y+)";
+    if (now) {
+      EXPECT_EQ(c[0].j, -1 - 2) << "wall 2, x+ (open_box: floor, x-, x+, y-, y+)";
+    }
     if (touched && !now) break;
     touched = touched || now;
   }
