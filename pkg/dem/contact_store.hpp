@@ -62,7 +62,7 @@ struct ContactStore {
   std::vector<PairState> pair_state;
   std::vector<Output> pair_out;
   bool rolling = false;  // the law has rolling resistance: pair_rolling, wall_rolling are kept
-  std::vector<Rolling> pair_rolling, wall_rolling;  // as pair_state, wall_slots, where `rolling`
+  std::vector<Rolling> pair_rolling, wall_rolling;  // as pair_state, wall_state, where `rolling`
   // The rolling couple on B of the last contact pass (as pair_out, wall_out), where `rolling`.
   std::vector<Vec3> pair_couple, wall_couple;
   std::vector<std::uint32_t> body_start, body_entries;  // CSR: 2 * pair + (body is B)
