@@ -10,14 +10,13 @@
 
 namespace polyell {
 
-void ContactStore::init(std::size_t n, const std::vector<Wall>& walls, bool with_rolling) {
+void ContactStore::init(std::size_t n, bool with_rolling) {
   pairs.clear();
   pair_state.clear();
   pair_out.clear();
   rolling = with_rolling;
   pair_rolling.clear();
   pair_couple.clear();
-  walls_ = walls;
   slot_begin.assign(n + 1, 0);
   slot_wall.clear();
   wall_state.clear();
@@ -28,10 +27,11 @@ void ContactStore::init(std::size_t n, const std::vector<Wall>& walls, bool with
   need_rebuild = true;
 }
 
-void ContactStore::rebuild_walls(const BodyStore& bodies, double margin) {
+void ContactStore::rebuild_walls(const BodyStore& bodies, const std::vector<Wall>& walls,
+                                 double margin) {
   // A slot for each wall whose gap to the body's bounding sphere is below the margin, carried
   // from the last list where it was there (both lists in (body, wall) order), else released.
-  const std::size_t n = bodies.size(), nw = walls_.size();
+  const std::size_t n = bodies.size(), nw = walls.size();
   const double inf = std::numeric_limits<double>::infinity();
   slot_begin_.resize(n + 1);
   slot_wall_.clear();
@@ -46,7 +46,7 @@ void ContactStore::rebuild_walls(const BodyStore& bodies, double margin) {
     for (std::uint32_t w = 0; w < nw; ++w) {
       while (old < old_end && slot_wall[old] < w) ++old;
       const bool kept = old < old_end && slot_wall[old] == w;
-      const Wall& wall = walls_[w];
+      const Wall& wall = walls[w];
       const double gap = dot(bodies.origin[i] - wall.point, wall.normal) - bodies.bound[i];
       if (!(gap < margin)) continue;  // out of reach until the next rebuild: released
       slot_wall_.push_back(w);
@@ -66,7 +66,8 @@ void ContactStore::rebuild_walls(const BodyStore& bodies, double margin) {
   wall_couple.resize(rolling ? slot_wall.size() : 0);
 }
 
-double ContactStore::rebuild(const BodyStore& bodies, double margin) {
+double ContactStore::rebuild(const BodyStore& bodies, const std::vector<Wall>& walls,
+                             double margin) {
   const std::size_t n = bodies.size();
   boxes.resize(n);
   const long ln = static_cast<long>(n);
@@ -102,7 +103,7 @@ double ContactStore::rebuild(const BodyStore& bodies, double margin) {
   pair_rolling.swap(carried_rolling_);
   pair_out.resize(pairs.size());  // every field read is rewritten by the next contact pass
   pair_couple.resize(rolling ? pairs.size() : 0);
-  rebuild_walls(bodies, margin);
+  rebuild_walls(bodies, walls, margin);
   index(bodies);
   need_rebuild = false;
   return released;

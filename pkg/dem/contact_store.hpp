@@ -93,14 +93,15 @@ struct ContactStore {
   std::vector<double> pair_mass, pair_radius;
   bool need_rebuild = true;
 
-  /// Empty pair list and wall slots for n bodies and the container's walls;
-  /// `with_rolling`: the law has rolling resistance (its memory is kept).
-  void init(std::size_t n, const std::vector<Wall>& walls, bool with_rolling);
+  /// Empty pair list and wall slots for n bodies; `with_rolling`: the law has rolling
+  /// resistance (its memory is kept).
+  void init(std::size_t n, bool with_rolling);
   /// The candidates of the bodies' boxes (at origin and orientation, inflated by half the
-  /// margin), carrying the state of the pairs that persist; the wall slots likewise; then the
-  /// body index and the pair constants. Returns the spring energy of the active contacts that
-  /// left the list (lost). The pass's thread count is `threads` (set before).
-  double rebuild(const BodyStore& bodies, double margin);
+  /// margin), carrying the state of the pairs that persist; the wall slots of the container's
+  /// walls likewise; then the body index and the pair constants. Returns the spring energy of
+  /// the active contacts that left the list (lost). The pass's thread count is `threads` (set
+  /// before).
+  double rebuild(const BodyStore& bodies, const std::vector<Wall>& walls, double margin);
   /// Each body's pairs (body_start, body_entries), their split by thread (owner_end,
   /// gather_from) and the pair constants, for the current pairs (after rebuild() or a restored
   /// list).
@@ -142,9 +143,8 @@ struct ContactStore {
 
  private:
   /// The wall slots at the bodies' origins (rebuild()), their state carried over.
-  void rebuild_walls(const BodyStore& bodies, double margin);
+  void rebuild_walls(const BodyStore& bodies, const std::vector<Wall>& walls, double margin);
 
-  std::vector<Wall> walls_;
   // Scratch of rebuild(), kept between rebuilds.
   std::vector<CandidatePair> fresh_;
   std::vector<PairState> carried_;

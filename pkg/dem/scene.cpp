@@ -153,7 +153,7 @@ DemScene::DemScene(std::vector<PolyEllipsoid> shapes, const std::vector<Vec3>& c
     runaway_speed_ = 20.0 * (std::sqrt(2.0 * norm(options_.gravity) * span) + 1.0);
   }
 
-  contacts_.init(n, container_.walls, law_.rolling().enabled());
+  contacts_.init(n, law_.rolling().enabled());
   for (std::size_t i = 0; i < n; ++i) bodies_.update_derived(i);
   rebuild();
   compute_forces(0.0);
@@ -403,7 +403,7 @@ void DemScene::integrate() {
 
 void DemScene::rebuild() {
   // Springs of contacts that left the list lose their energy (booked as friction).
-  dissipated_.dissipated_friction += contacts_.rebuild(bodies_, margin_);
+  dissipated_.dissipated_friction += contacts_.rebuild(bodies_, container_.walls, margin_);
   std::fill(bodies_.sweep.begin(), bodies_.sweep.end(), 0.0);
   ++stats_.rebuilds;
   stats_.candidate_pairs = contacts_.pairs.size();
